@@ -1,0 +1,87 @@
+"""Set up lart_mini in ./.venv and open the tutorial or run the tests (standard library only).
+
+    python3 bootstrap.py tutorial   # install, then JupyterLab on notebooks/ (or the demo)
+    python3 bootstrap.py test       # install, then the whole test suite
+
+Installs the CPU build of torch by default; LART_TORCH=cuda takes PyPI's default build
+instead (CUDA on Linux). Re-running skips the install while pyproject.toml is unchanged.
+"""
+from __future__ import annotations
+
+import glob
+import hashlib
+import os
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
+PY = BIN / ("python.exe" if os.name == "nt" else "python")
+TORCH = "torch==2.13.0"  # keep in step with pyproject.toml
+CPU_INDEX = "https://download.pytorch.org/whl/cpu"
+
+
+def run(*cmd, **kw) -> int:
+    print("+", " ".join(str(c) for c in cmd), flush=True)
+    return subprocess.call([str(c) for c in cmd], **kw)
+
+
+def reachable(host: str, port: int = 443, timeout: float = 3.0) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            return True
+    except OSError:
+        return False
+
+
+def install() -> None:
+    if not PY.exists():
+        if run(sys.executable, "-m", "venv", VENV):
+            sys.exit("bootstrap: could not create the virtual environment .venv")
+    stamp = VENV / ".lart_mini_installed"
+    want = hashlib.sha256((ROOT / "pyproject.toml").read_bytes()).hexdigest()
+    if stamp.exists() and stamp.read_text() == want:
+        return
+    torch_cmd = [PY, "-m", "pip", "install", TORCH]
+    # The CPU index serves a small CPU-only wheel; PyPI's Linux wheel bundles CUDA (GBs).
+    # Where the index cannot be reached, pip's own configuration decides.
+    if os.environ.get("LART_TORCH", "cpu") == "cpu" and reachable("download.pytorch.org"):
+        torch_cmd += ["--extra-index-url", CPU_INDEX]
+    if run(*torch_cmd) or run(PY, "-m", "pip", "install", "-e", f"{ROOT}[dev]"):
+        sys.exit("bootstrap: pip install failed (see above)")
+    stamp.write_text(want)
+
+
+def tutorial() -> int:
+    if glob.glob(str(ROOT / "notebooks" / "*.ipynb")):
+        return run(BIN / "jupyter", "lab", ROOT / "notebooks")
+    return run(BIN / "lart-mini", "demo")
+
+
+def test() -> int:
+    rc = run(PY, "-m", "pytest", "-p", "no:cacheprovider", ROOT / "tests", cwd=ROOT)
+    if rc == 5:
+        print("bootstrap: pytest collected no tests: that is a failure, not a pass")
+        return 1
+    notebooks = sorted(glob.glob(str(ROOT / "notebooks" / "*.ipynb")))
+    if rc == 0 and notebooks:
+        sanitize = ROOT / "notebooks" / "nbval_sanitize.cfg"
+        extra = ["--nbval-sanitize-with", sanitize] if sanitize.exists() else []
+        rc = run(PY, "-m", "pytest", "-p", "no:cacheprovider", "--nbval", "--nbval-current-env",
+                 *extra, *notebooks, cwd=ROOT)
+    return rc
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 1 or argv[0] not in ("tutorial", "test"):
+        print(__doc__)
+        return 2
+    install()
+    return tutorial() if argv[0] == "tutorial" else test()
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

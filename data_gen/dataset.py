@@ -1,0 +1,231 @@
+"""Supervised triplets for motion transfer (NPT's protocol on procedural bodies).
+
+A sample: driving = shape A doing motion m over T frames; target = shape B at rest or in
+a random pose; ground truth = shape B doing m. The joint angles are shared, so the ground
+truth is exact. Every mesh (each frame) is centred on its bounding-box centre.
+
+Splits (fixed, `SPLITS`):
+    train:  SEEN_FAMILIES, shapes from a pool of TRAIN_IDENTITIES training identities.
+    seen:   SEEN_FAMILIES with held-out parameter seeds, held-out shapes.
+    unseen: UNSEEN_FAMILIES (never trained on), held-out shapes.
+
+Every sample is a pure function of (seed, split, index): the same seed gives the same data
+in any order, on any worker.
+
+Dimensions: T frames, N1 driving vertices, N2 target vertices, F faces.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from .humanoid import humanoid
+from .motions import SEEN_FAMILIES, UNSEEN_FAMILIES, frame_times, sample_motion
+from .pose import pose
+from .shapes import sample_shape, shaped_rest
+
+#: Split name -> (code in the seed sequence, motion families, default length).
+SPLITS = {
+    "train": (0, SEEN_FAMILIES, 100_000),
+    "seen": (1, SEEN_FAMILIES, 128),
+    "unseen": (2, UNSEEN_FAMILIES, 128),
+}
+TRAIN_IDENTITIES = 200
+_SHAPE_POOL_STREAM = 7  # seed-sequence tag of the training identity pool
+#: Window start times are drawn from [0, MAX_START) seconds of each motion.
+MAX_START = 4.0
+
+
+@dataclass(frozen=True)
+class TripletConfig:
+    """What a triplet dataset draws.
+
+    Attributes:
+        split: "train", "seen" or "unseen".
+        frames: T, frames per window.
+        frame_step: frames skipped between window frames (1 = contiguous, 30 fps).
+        driving_resolution, target_resolution: template resolutions (N1 != N2 allowed).
+        shuffle: permute vertices (driving independently; target and ground truth share one).
+        noise: standard deviation of Gaussian noise on the driving vertices, metres.
+        target_rest_prob: probability that the target is at rest (else a random pose).
+        length: number of samples; None for the split's default.
+        seed: base seed.
+    """
+
+    split: str = "train"
+    frames: int = 3
+    frame_step: int = 1
+    driving_resolution: str = "small"
+    target_resolution: str = "small"
+    shuffle: bool = True
+    noise: float = 0.0
+    target_rest_prob: float = 0.5
+    length: int | None = None
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.split not in SPLITS:
+            raise ValueError(f"split must be one of {sorted(SPLITS)}, got {self.split!r}")
+        if self.frames < 1 or self.frame_step < 1:
+            raise ValueError(f"frames and frame_step must be >= 1, got {self.frames}, {self.frame_step}")
+        if self.noise < 0:
+            raise ValueError(f"noise must be >= 0 metres, got {self.noise}")
+
+    @property
+    def num_samples(self) -> int:
+        return SPLITS[self.split][2] if self.length is None else self.length
+
+
+@dataclass
+class Triplet:
+    """One sample, numpy arrays, metres.
+
+    Attributes:
+        driving: (T, N1, 3). target: (N2, 3). ground_truth: (T, N2, 3).
+        driving_faces: (F1, 3) and target_faces: (F2, 3), re-indexed to the shuffled order.
+        driving_perm: (N1,) and target_perm: (N2,): shuffled[k] = unshuffled[perm[k]].
+        info: family, motion parameters, shapes, start time.
+    """
+
+    driving: np.ndarray
+    target: np.ndarray
+    ground_truth: np.ndarray
+    driving_faces: np.ndarray
+    target_faces: np.ndarray
+    driving_perm: np.ndarray
+    target_perm: np.ndarray
+    info: dict
+
+
+def centre(vertices: np.ndarray) -> np.ndarray:
+    """Centre each mesh (..., N, 3) on its bounding-box centre (NPT's protocol)."""
+    return vertices - (vertices.max(axis=-2, keepdims=True) + vertices.min(axis=-2, keepdims=True)) / 2
+
+
+def _train_pool(seed: int):
+    rng = np.random.default_rng([seed, _SHAPE_POOL_STREAM])
+    return [sample_shape(rng) for _ in range(TRAIN_IDENTITIES)]
+
+
+_POOLS: dict = {}
+
+
+def _shapes(rng, split: str, seed: int):
+    if split != "train":
+        return sample_shape(rng), sample_shape(rng)  # held out: fresh from their own stream
+    if seed not in _POOLS:
+        _POOLS[seed] = _train_pool(seed)
+    a, b = rng.choice(TRAIN_IDENTITIES, size=2, replace=False)
+    return _POOLS[seed][a], _POOLS[seed][b]
+
+
+def _permute(vertices, faces, perm):
+    inverse = np.argsort(perm)  # old index -> new index
+    return vertices[..., perm, :], inverse[faces]
+
+
+def make_triplet(config: TripletConfig, index: int) -> Triplet:
+    """The sample `index` of a split (plain numpy API; see module docstring)."""
+    if not 0 <= index < config.num_samples:
+        raise IndexError(f"index {index} out of range for {config.num_samples} samples")
+    code, families, _ = SPLITS[config.split]
+    rng = np.random.default_rng([config.seed, code, index])
+    motion = sample_motion(rng, families)
+    start = float(rng.uniform(0.0, MAX_START))
+    times = frame_times(config.frames, start, config.frame_step)
+    shape_a, shape_b = _shapes(rng, config.split, config.seed)
+    tmpl_d = humanoid(config.driving_resolution)
+    tmpl_t = humanoid(config.target_resolution)
+    at_rest = rng.uniform() < config.target_rest_prob
+    # The target's own pose always comes from the training families: what varies between
+    # splits is the motion to transfer, not the target's pose.
+    target_motion = sample_motion(rng, SEEN_FAMILIES)
+    target_time = float(rng.uniform(0.0, MAX_START))
+    driving = centre(pose(tmpl_d, shape_a, motion, times))
+    gt = centre(pose(tmpl_t, shape_b, motion, times))
+    if at_rest:
+        target = centre(shaped_rest(tmpl_t, shape_b)[0])
+    else:
+        target = centre(pose(tmpl_t, shape_b, target_motion, [target_time])[0])
+    n1, n2 = tmpl_d.num_vertices, tmpl_t.num_vertices
+    perm_d = rng.permutation(n1) if config.shuffle else np.arange(n1)
+    perm_t = rng.permutation(n2) if config.shuffle else np.arange(n2)
+    driving, faces_d = _permute(driving, tmpl_d.faces, perm_d)
+    target, faces_t = _permute(target, tmpl_t.faces, perm_t)
+    gt = gt[:, perm_t]
+    if config.noise > 0:
+        driving = driving + rng.normal(0.0, config.noise, size=driving.shape)
+    info = {
+        "family": motion.family, "params": motion.params, "start": start,
+        "driving_shape": shape_a.to_dict(), "target_shape": shape_b.to_dict(),
+        "target_at_rest": bool(at_rest),
+    }
+    return Triplet(driving, target, gt, faces_d, faces_t, perm_d, perm_t, info)
+
+
+def save_triplet(path: Path, triplet: Triplet) -> None:
+    """Write a triplet as .npz atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {k: v for k, v in asdict(triplet).items() if k != "info"}
+    arrays["info"] = np.array(repr(triplet.info))
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def load_triplet(path: Path) -> Triplet:
+    """Read a triplet written by `save_triplet` (info comes back as its repr string)."""
+    with np.load(path) as data:
+        fields = {k: data[k] for k in data.files if k != "info"}
+        return Triplet(**fields, info={"repr": str(data["info"])})
+
+
+class TripletDataset(Dataset):
+    """A torch Dataset of triplets: each item a dict of float32 / int64 tensors.
+
+    Keys: driving (T, N1, 3), target (N2, 3), ground_truth (T, N2, 3), target_faces (F2, 3),
+    driving_faces (F1, 3). With `cache_dir`, samples are kept as .npz files and read back.
+    """
+
+    def __init__(self, config: TripletConfig | None = None, cache_dir: str | Path | None = None, **overrides):
+        self.config = replace(config or TripletConfig(), **overrides)
+        self.cache_dir = None if cache_dir is None else Path(cache_dir)
+
+    def __len__(self) -> int:
+        return self.config.num_samples
+
+    def triplet(self, index: int) -> Triplet:
+        if self.cache_dir is None:
+            return make_triplet(self.config, index)
+        path = self.cache_dir / f"{_config_key(self.config)}-{index:07d}.npz"
+        if path.exists():
+            return load_triplet(path)
+        trip = make_triplet(self.config, index)
+        save_triplet(path, trip)
+        return trip
+
+    def __getitem__(self, index: int) -> dict:
+        t = self.triplet(index)
+        f32 = lambda a: torch.from_numpy(np.ascontiguousarray(a, dtype=np.float32))  # noqa: E731
+        return {
+            "driving": f32(t.driving), "target": f32(t.target), "ground_truth": f32(t.ground_truth),
+            "driving_faces": torch.from_numpy(t.driving_faces.astype(np.int64)),
+            "target_faces": torch.from_numpy(t.target_faces.astype(np.int64)),
+        }
+
+
+def _config_key(config: TripletConfig) -> str:
+    return hashlib.sha256(repr(config).encode()).hexdigest()[:12]

@@ -1,0 +1,333 @@
+"""The motion library: named families of joint-angle trajectories with random parameters.
+
+A motion drives anatomical degrees of freedom (DOFs): hip flexion, knee flexion, shoulder
+abduction, ... Each DOF is a rotation about a fixed axis of its joint's rest frame, with
+an anatomical range (`DOFS`); a positive angle is the movement its name says (flexion
+forward, abduction outward) on either side, since right-side axes are the mirror image of
+the left's. Every family is a smooth function of time (sums of sinusoids and smooth
+envelopes), sampled at 30 fps.
+
+The split is fixed (`SEEN_FAMILIES` train and test on held-out parameter seeds,
+`UNSEEN_FAMILIES` test only).
+
+Dimensions: T frames, J joints.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .skeleton import JOINT_INDEX, JOINT_NAMES
+
+FPS = 30.0
+_S = np.sqrt(0.5)
+
+# (joint, dof) -> (axis for the LEFT side / the midline, (low, high) radians)
+_LEFT_DOFS = {
+    ("hip", "flex"): ((-1, 0, 0), (-0.5, 2.0)),
+    ("hip", "abduct"): ((0, 0, 1), (-0.3, 0.9)),
+    ("hip", "twist"): ((0, 1, 0), (-0.5, 0.6)),
+    ("knee", "flex"): ((1, 0, 0), (0.0, 2.3)),
+    ("ankle", "flex"): ((-1, 0, 0), (-0.7, 0.4)),   # positive: toes up (dorsiflexion)
+    ("foot", "flex"): ((-1, 0, 0), (-0.4, 0.8)),
+    ("collar", "elevate"): ((0, 0, 1), (-0.15, 0.35)),
+    ("collar", "protract"): ((0, -1, 0), (-0.25, 0.3)),
+    ("shoulder", "abduct"): ((0, 0, 1), (-0.9, 2.2)),   # 0 is the A-pose, 45 deg down
+    ("shoulder", "flex"): ((-1, 0, 0), (-0.6, 2.0)),
+    ("shoulder", "hflex"): ((0, -1, 0), (-0.6, 1.3)),   # horizontal flexion, forward
+    ("shoulder", "twist"): ((_S, -_S, 0), (-0.6, 0.6)),
+    ("elbow", "flex"): ((-_S, -_S, 0), (0.0, 2.4)),     # forearm towards the front
+    ("wrist", "flex"): ((0, 0, 1), (-0.8, 0.8)),
+}
+_MID_DOFS = {
+    ("pelvis", "flex"): ((1, 0, 0), (-0.4, 1.4)),  # root: a whole-body forward pitch
+    ("pelvis", "side"): ((0, 0, -1), (-0.4, 0.4)),
+    ("pelvis", "twist"): ((0, 1, 0), (-0.8, 0.8)),
+    **{(s, "flex"): ((1, 0, 0), (-0.3, 0.6)) for s in ("spine1", "spine2", "spine3")},
+    **{(s, "side"): ((0, 0, -1), (-0.35, 0.35)) for s in ("spine1", "spine2", "spine3")},
+    **{(s, "twist"): ((0, 1, 0), (-0.4, 0.4)) for s in ("spine1", "spine2", "spine3")},
+    ("neck", "flex"): ((1, 0, 0), (-0.6, 0.7)),
+    ("neck", "side"): ((0, 0, -1), (-0.5, 0.5)),
+    ("neck", "twist"): ((0, 1, 0), (-0.7, 0.7)),
+    ("head", "flex"): ((1, 0, 0), (-0.5, 0.5)),
+}
+
+
+def _mirror_axis(axis):
+    # An axis is a pseudo-vector: under x -> -x it maps to (x, -y, -z).
+    return (axis[0], -axis[1], -axis[2])
+
+
+#: "joint.dof" -> (unit axis in the joint's rest frame, (low, high) radians).
+DOFS: dict[str, tuple[np.ndarray, tuple[float, float]]] = {}
+for (j, d), (axis, lim) in _MID_DOFS.items():
+    DOFS[f"{j}.{d}"] = (np.asarray(axis, float), lim)
+for (j, d), (axis, lim) in _LEFT_DOFS.items():
+    DOFS[f"left_{j}.{d}"] = (np.asarray(axis, float), lim)
+    DOFS[f"right_{j}.{d}"] = (np.asarray(_mirror_axis(axis), float), lim)
+
+
+def dofs_to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarray:
+    """Joint rotations (T, J, 3, 3) from DOF trajectories {"joint.dof": (T,) radians}.
+
+    A joint's DOFs compose in the order of `DOFS` (flexion last, so it acts on the
+    already abducted and twisted limb, as a rotation in the rest frame).
+    """
+    rot = np.tile(np.eye(3), (num_frames, len(JOINT_NAMES), 1, 1))
+    unknown = set(dofs) - set(DOFS)
+    if unknown:
+        raise KeyError(f"unknown DOFs {sorted(unknown)}; known: {sorted(DOFS)}")
+    for name, (axis, _) in DOFS.items():  # fixed order, whatever order the motion used
+        if name in dofs:
+            j = JOINT_INDEX[name.split(".")[0]]
+            r = Rotation.from_rotvec(np.outer(np.broadcast_to(dofs[name], num_frames), axis)).as_matrix()
+            rot[:, j] = r @ rot[:, j]
+    return rot
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One sampled motion: a family and its parameters, evaluated at any times.
+
+    Attributes:
+        family: the family's name, e.g. "walk".
+        params: amplitude (x), frequency (Hz), phase (rad), side (+1 left / -1 right).
+    """
+
+    family: str
+    params: dict = field(default_factory=dict)
+
+    def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
+        """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
+        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[0]
+
+    def root_translation(self, times: np.ndarray) -> np.ndarray:
+        """Root (pelvis) translation (T, 3), metres."""
+        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[1]
+
+    def rotations(self, times: np.ndarray) -> np.ndarray:
+        """Joint rotations (T, J, 3, 3) at times (T,) seconds."""
+        return dofs_to_rotations(self.dofs(times), len(times))
+
+
+def frame_times(num_frames: int, start: float = 0.0, step: int = 1) -> np.ndarray:
+    """Times (T,) in seconds of `num_frames` frames at 30 fps, every `step`-th frame."""
+    return start + np.arange(num_frames) * step / FPS
+
+
+# ---- the families -------------------------------------------------------------------
+# Each takes times (T,) and its parameters and returns ({dof: (T,)}, root (T, 3)).
+
+def _lr(side):
+    """(this side, other side) joint prefixes for side = +1 (left) or -1 (right)."""
+    return ("left_", "right_") if side > 0 else ("right_", "left_")
+
+
+def _gait(t, amp, freq, phase, stride, knee, arm, bob, lean):
+    w = 2 * np.pi * freq * t + phase
+    s = np.sin(w)
+    d = {
+        "left_hip.flex": stride * amp * s + 0.1,
+        "right_hip.flex": -stride * amp * s + 0.1,
+        # the knee bends on the swing, when the hip moves forward
+        "left_knee.flex": knee * amp * (0.55 + 0.45 * np.sin(w + 1.2)),
+        "right_knee.flex": knee * amp * (0.55 + 0.45 * np.sin(w + 1.2 + np.pi)),
+        "left_ankle.flex": 0.15 * amp * np.sin(w + 0.6),
+        "right_ankle.flex": -0.15 * amp * np.sin(w + 0.6),
+        "left_shoulder.abduct": np.full_like(t, -0.65),
+        "right_shoulder.abduct": np.full_like(t, -0.65),
+        "left_shoulder.flex": -arm * amp * s,
+        "right_shoulder.flex": arm * amp * s,
+        "left_elbow.flex": 0.35 + 0.25 * amp * (1 - s),
+        "right_elbow.flex": 0.35 + 0.25 * amp * (1 + s),
+        "pelvis.twist": 0.1 * amp * s,
+        "spine2.twist": -0.1 * amp * s,
+        "spine1.flex": np.full_like(t, lean),
+    }
+    # the body rises twice a cycle, at each mid-stance
+    root = np.stack([0 * t, bob * (0.5 + 0.5 * np.cos(2 * w)), 0 * t], axis=1)
+    return d, root
+
+
+def walk(t, amp=1.0, freq=0.9, phase=0.0, side=1):
+    return _gait(t, amp, freq, phase, stride=0.45, knee=0.7, arm=0.35, bob=0.03, lean=0.05)
+
+
+def run(t, amp=1.0, freq=1.35, phase=0.0, side=1):
+    d, root = _gait(t, amp, freq, phase, stride=0.75, knee=1.5, arm=0.6, bob=0.07, lean=0.2)
+    d["left_elbow.flex"] = d["left_elbow.flex"] * 0 + 1.4
+    d["right_elbow.flex"] = d["right_elbow.flex"] * 0 + 1.4
+    return d, root
+
+
+def jumping_jacks(t, amp=1.0, freq=0.8, phase=0.0, side=1):
+    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)   # 0 closed .. 1 open
+    d = {
+        "left_shoulder.abduct": -0.7 + 2.6 * amp * c,
+        "right_shoulder.abduct": -0.7 + 2.6 * amp * c,
+        "left_hip.abduct": 0.45 * amp * c,
+        "right_hip.abduct": 0.45 * amp * c,
+        "left_elbow.flex": 0.2 + 0.2 * c,
+        "right_elbow.flex": 0.2 + 0.2 * c,
+    }
+    return d, np.stack([0 * t, 0.08 * amp * np.sin(np.pi * c), 0 * t], axis=1)
+
+
+def squat(t, amp=1.0, freq=0.4, phase=0.0, side=1):
+    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)   # 0 standing .. 1 down
+    d = {
+        "left_hip.flex": 1.5 * amp * c, "right_hip.flex": 1.5 * amp * c,
+        "left_knee.flex": 2.0 * amp * c, "right_knee.flex": 2.0 * amp * c,
+        "left_ankle.flex": 0.35 * amp * c, "right_ankle.flex": 0.35 * amp * c,
+        "pelvis.flex": 0.35 * amp * c,
+        "left_shoulder.abduct": -0.7 + 0.1 * c, "right_shoulder.abduct": -0.7 + 0.1 * c,
+        "left_shoulder.flex": 1.5 * amp * c, "right_shoulder.flex": 1.5 * amp * c,
+    }
+    return d, np.stack([0 * t, -0.35 * amp * c, 0 * t], axis=1)
+
+
+def wave(t, amp=1.0, freq=1.3, phase=0.0, side=1):
+    me, other = _lr(side)
+    w = 2 * np.pi * freq * t + phase
+    d = {
+        me + "shoulder.abduct": 1.6 + 0.15 * np.sin(0.5 * w),
+        me + "elbow.flex": 1.2 + 0.4 * amp * np.sin(w),
+        me + "wrist.flex": 0.4 * amp * np.sin(w + 0.5),
+        other + "shoulder.abduct": np.full_like(t, -0.65),
+        "neck.side": 0.1 * np.sin(0.5 * w) * side,
+    }
+    return d, np.zeros((len(t), 3))
+
+
+def punch(t, amp=1.0, freq=0.7, phase=0.0, side=1):
+    w = 2 * np.pi * freq * t + phase
+    # each arm extends in turn (a squared half-sine keeps the motion smooth)
+    left = np.clip(np.sin(w), 0, 1) ** 2
+    right = np.clip(-np.sin(w), 0, 1) ** 2
+    d = {"pelvis.twist": 0.25 * amp * (right - left) * side, "spine2.twist": 0.15 * amp * (right - left) * side}
+    for p, e in (("left_", left), ("right_", right)):
+        d[p + "shoulder.abduct"] = np.full_like(t, -0.6)
+        d[p + "shoulder.flex"] = 0.9 + 0.65 * amp * e
+        d[p + "elbow.flex"] = 1.9 - 1.7 * amp * e
+    d["left_knee.flex"] = np.full_like(t, 0.25)
+    d["right_knee.flex"] = np.full_like(t, 0.25)
+    return d, np.zeros((len(t), 3))
+
+
+def arm_circles(t, amp=1.0, freq=0.8, phase=0.0, side=1):
+    w = 2 * np.pi * freq * t + phase
+    d = {}
+    for p in ("left_", "right_"):
+        d[p + "shoulder.abduct"] = 0.75 + 0.4 * amp * np.sin(w)
+        d[p + "shoulder.hflex"] = 0.3 + 0.4 * amp * np.cos(w) * side
+        d[p + "elbow.flex"] = np.full_like(t, 0.1)
+    return d, np.zeros((len(t), 3))
+
+
+def twist(t, amp=1.0, freq=0.5, phase=0.0, side=1):
+    s = np.sin(2 * np.pi * freq * t + phase)
+    d = {
+        "spine1.twist": 0.3 * amp * s, "spine2.twist": 0.3 * amp * s, "spine3.twist": 0.25 * amp * s,
+        "neck.twist": 0.3 * amp * s,
+        "left_shoulder.abduct": np.full_like(t, 0.5), "right_shoulder.abduct": np.full_like(t, 0.5),
+        "left_elbow.flex": np.full_like(t, 1.2), "right_elbow.flex": np.full_like(t, 1.2),
+    }
+    return d, np.zeros((len(t), 3))
+
+
+def side_bend(t, amp=1.0, freq=0.35, phase=0.0, side=1):
+    s = np.sin(2 * np.pi * freq * t + phase)
+    me, other = _lr(side)
+    d = {f"spine{i}.side": 0.28 * amp * s for i in (1, 2, 3)}
+    d["neck.side"] = 0.2 * amp * s
+    # the arm on the far side reaches over the head
+    d[me + "shoulder.abduct"] = -0.5 + 1.0 * amp * np.clip(-s, 0, 1)
+    d[other + "shoulder.abduct"] = -0.5 + 1.0 * amp * np.clip(s, 0, 1)
+    return d, np.zeros((len(t), 3))
+
+
+def lunge(t, amp=1.0, freq=0.35, phase=0.0, side=1):
+    me, other = _lr(side)
+    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
+    d = {
+        me + "hip.flex": 1.2 * amp * c, me + "knee.flex": 1.3 * amp * c,
+        other + "hip.flex": -0.4 * amp * c, other + "knee.flex": 1.2 * amp * c,
+        other + "ankle.flex": -0.3 * amp * c,
+        "left_shoulder.abduct": -0.3 + 0 * t, "right_shoulder.abduct": -0.3 + 0 * t,
+        "spine1.flex": -0.1 * amp * c,
+    }
+    return d, np.stack([0 * t, -0.25 * amp * c, 0 * t], axis=1)
+
+
+def kick(t, amp=1.0, freq=0.6, phase=0.0, side=1):
+    me, other = _lr(side)
+    w = 2 * np.pi * freq * t + phase
+    e = np.clip(np.sin(w), 0, 1) ** 1.5
+    d = {
+        me + "hip.flex": -0.2 + 1.6 * amp * e,
+        me + "knee.flex": 1.2 * (1 - e) * (0.5 + 0.5 * np.cos(w)) + 0.1,
+        me + "ankle.flex": -0.5 * e,
+        other + "knee.flex": 0.2 + 0.15 * e,
+        "pelvis.flex": -0.15 * e, "spine2.flex": 0.2 * e,
+        "left_shoulder.abduct": 0.2 * e - 0.3, "right_shoulder.abduct": 0.2 * e - 0.3,
+        me + "shoulder.flex": -0.4 * e, other + "shoulder.flex": 0.6 * e,
+    }
+    return d, np.zeros((len(t), 3))
+
+
+def bow(t, amp=1.0, freq=0.3, phase=0.0, side=1):
+    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
+    d = {
+        "pelvis.flex": 0.8 * amp * c, "spine1.flex": 0.25 * amp * c, "spine2.flex": 0.2 * amp * c,
+        "neck.flex": 0.3 * amp * c,
+        # the bow is a hip flexion: the legs stay near upright while the root pitches
+        "left_hip.flex": 0.7 * amp * c, "right_hip.flex": 0.7 * amp * c,
+        "left_shoulder.abduct": -0.7 + 0 * t, "right_shoulder.abduct": -0.7 + 0 * t,
+        "left_shoulder.flex": 0.6 * amp * c, "right_shoulder.flex": 0.6 * amp * c,
+    }
+    return d, np.zeros((len(t), 3))
+
+
+def jump(t, amp=1.0, freq=0.7, phase=0.0, side=1):
+    w = 2 * np.pi * freq * t + phase
+    crouch = (0.5 - 0.5 * np.cos(w)) ** 2          # load, then extend
+    air = np.clip(np.sin(w - 2.0), 0, 1) ** 2       # airborne part of the cycle
+    d = {
+        "left_hip.flex": 1.0 * amp * crouch + 0.2 * air, "right_hip.flex": 1.0 * amp * crouch + 0.2 * air,
+        "left_knee.flex": 1.4 * amp * crouch + 0.4 * air, "right_knee.flex": 1.4 * amp * crouch + 0.4 * air,
+        "left_ankle.flex": 0.3 * crouch - 0.5 * air, "right_ankle.flex": 0.3 * crouch - 0.5 * air,
+        "pelvis.flex": 0.3 * amp * crouch,
+        "left_shoulder.flex": -0.5 * crouch + 1.8 * amp * air, "right_shoulder.flex": -0.5 * crouch + 1.8 * amp * air,
+        "left_shoulder.abduct": -0.6 + 0 * t, "right_shoulder.abduct": -0.6 + 0 * t,
+    }
+    return d, np.stack([0 * t, -0.25 * amp * crouch + 0.3 * amp * air, 0 * t], axis=1)
+
+
+FAMILIES = {f.__name__: f for f in (
+    walk, run, jumping_jacks, squat, wave, punch, arm_circles, twist, side_bend, lunge,
+    kick, bow, jump,
+)}
+#: Families used for training (and tested on held-out parameter seeds).
+SEEN_FAMILIES = ("walk", "run", "jumping_jacks", "squat", "wave", "punch", "arm_circles",
+                 "twist", "side_bend", "lunge")
+#: Families never seen in training: the "unseen motions" test split.
+UNSEEN_FAMILIES = ("kick", "bow", "jump")
+
+#: Parameter ranges: amplitude factor, frequency factor (x the family's default), phase.
+AMPLITUDE = (0.6, 1.0)
+FREQUENCY = (0.8, 1.2)
+
+
+def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
+    """A random motion from one of `families`: amplitude, speed, phase and side."""
+    family = families[rng.integers(len(families))]
+    default_freq = FAMILIES[family].__defaults__[1]
+    params = {
+        "amp": float(rng.uniform(*AMPLITUDE)),
+        "freq": float(default_freq * rng.uniform(*FREQUENCY)),
+        "phase": float(rng.uniform(0, 2 * np.pi)),
+        "side": int(rng.choice([-1, 1])),
+    }
+    return Motion(family, params)

@@ -1,0 +1,141 @@
+"""One dataclass holds every size and switch of the model (STYLE habit 5).
+
+The defaults run on a 2-core laptop CPU; ``LARTConfig.paper()`` gives the paper's widths
+and ``LARTConfig.npt_baseline()`` the NPT-style ablation (max-pooled pose code only).
+
+Glossary: C = ``channels``, the width of the per-vertex features and of the latent Z.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+OUTPUTS = ("offset", "absolute")
+
+
+@dataclass
+class LARTConfig:
+    """Sizes, variant flags and loss weights of :class:`lart_mini.LART`.
+
+    Sizes:
+        channels: C, width of the encoder output, the pose code and the latent Z
+            (1024 in NPT and LART; 256 here so a CPU trains it in minutes).
+        encoder_widths: hidden widths of the per-vertex encoder, 3 -> 64 -> 128 -> C.
+        decoder_widths: widths of the SPAdaIN residual blocks. ``None`` derives NPT's
+            rule from C: (C + 3, (C + 3) // 2, (C + 3) // 4), i.e. 1027/513/256 at C = 1024.
+        key_dim: width of the attention queries and keys (values are C wide).
+        temporal_layers, temporal_heads, temporal_ff_mult: the small Transformer over
+            the T per-frame pose codes (feed-forward width = ff_mult * C).
+        max_frames: rows of the learned temporal embedding; frame_offset + T must not
+            exceed it.
+        dropout: dropout inside the temporal Transformer (0 keeps train and eval equal).
+
+    Variant flags (each is an ablation of the paper or a choice where it is silent):
+        use_attention: cross-attention correspondence (paper eq. 1-2). Off: Z is the
+            expanded pose code alone, as in NPT's max-pooling model.
+        use_temporal: Transformer over the frames' pose codes (our choice; the paper
+            is silent). Off: each frame's code is used as is.
+        temporal_embedding: add the learned temporal embedding (paper 3.1).
+        output: "offset" (output = target + head(x)) or "absolute" (NPT's 2 * tanh).
+
+    Cost bounds (paper silent; DESIGN "cost facts"):
+        attention_chunk: queries processed at once, so at most
+            B * T * attention_chunk * min(N1, max_keys) attention weights exist at a time.
+        max_keys: if N1 > max_keys the keys and values come from max_keys driving
+            vertices chosen by farthest point sampling (order-invariant), so cost is
+            linear in N1 and N2.
+
+    Loss weights (relative to the reconstruction loss, weight 1):
+        edge_weight: NPT / 3D-CoreNet use 5e-4.
+        metric_weight: latent metric regularisation (paper eq. 3-4); our default,
+            not a number from the paper.
+        metric_vertices: S, vertices sampled per step for the S x S distance matrices.
+    """
+
+    channels: int = 256
+    encoder_widths: tuple[int, ...] = (64, 128)
+    decoder_widths: tuple[int, ...] | None = None
+    key_dim: int = 64
+    temporal_layers: int = 1
+    temporal_heads: int = 4
+    temporal_ff_mult: int = 2
+    max_frames: int = 64
+    dropout: float = 0.0
+    use_attention: bool = True
+    use_temporal: bool = True
+    temporal_embedding: bool = True
+    output: str = "offset"
+    attention_chunk: int = 1024
+    max_keys: int = 2048
+    edge_weight: float = 5e-4
+    metric_weight: float = 1e-3
+    metric_vertices: int = 256
+
+    def __post_init__(self) -> None:
+        # Accept lists (from JSON or a command line) but store tuples: hashable, immutable.
+        self.encoder_widths = tuple(int(w) for w in self.encoder_widths)
+        if self.decoder_widths is not None:
+            self.decoder_widths = tuple(int(w) for w in self.decoder_widths)
+        positive = ["channels", "key_dim", "max_frames", "attention_chunk", "max_keys",
+                    "temporal_heads", "temporal_ff_mult", "metric_vertices"]
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.temporal_layers < 0:
+            raise ValueError(f"temporal_layers must be >= 0, got {self.temporal_layers}")
+        if any(w < 1 for w in self.encoder_widths + (self.decoder_widths or ())):
+            raise ValueError("encoder_widths and decoder_widths must be positive")
+        if self.decoder_widths == ():
+            raise ValueError("decoder_widths must hold at least one width (or be None)")
+        if self.output not in OUTPUTS:
+            raise ValueError(f"output must be one of {OUTPUTS}, got {self.output!r}")
+        if self.use_temporal and self.channels % self.temporal_heads:
+            raise ValueError(f"channels ({self.channels}) must be divisible by "
+                             f"temporal_heads ({self.temporal_heads})")
+
+    @property
+    def decoder_channels(self) -> tuple[int, ...]:
+        """Widths of the decoder blocks; NPT's C+3, (C+3)//2, (C+3)//4 unless given."""
+        if self.decoder_widths is not None:
+            return self.decoder_widths
+        c = self.channels + 3
+        return (c, c // 2, c // 4)
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> LARTConfig:
+        """The paper's sizes: C = 1024, decoder 1027 / 513 / 256 (NPT).
+
+        The key width is not given in the paper; we keep ``key_dim`` = 64.
+        """
+        return dataclasses.replace(cls(channels=1024), **overrides)
+
+    @classmethod
+    def npt_baseline(cls, **overrides: Any) -> LARTConfig:
+        """NPT-style ablation: same encoder and SPAdaIN decoder, max-pooled pose code only.
+
+        No attention, no temporal Transformer or embedding, no metric loss: every frame
+        is transferred on its own. The output head stays the default ("offset") so the
+        ablation changes one thing; pass ``output="absolute"`` for NPT's 2 * tanh head.
+        """
+        base = cls(use_attention=False, use_temporal=False, temporal_embedding=False,
+                   metric_weight=0.0)
+        return dataclasses.replace(base, **overrides)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able dict (tuples become lists) for checkpoints."""
+        out = dataclasses.asdict(self)
+        for key, value in out.items():
+            if isinstance(value, tuple):
+                out[key] = list(value)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> LARTConfig:
+        """Inverse of :meth:`to_dict`; unknown keys raise ValueError."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown LARTConfig keys: {unknown}")
+        return cls(**data)

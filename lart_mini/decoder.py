@@ -1,0 +1,68 @@
+"""SPAdaIN decoder: per-vertex latent + target coordinates -> the target in each pose (NPT).
+
+As in NPT the decoder input is the latent concatenated with the target xyz, and every
+residual block is conditioned on the target xyz again through SPAdaIN. NPT's widths are
+C + 3 = 1027, 513, 256, then a head to 3.
+
+Glossary:
+    B  batch    T  frames    N2 target vertices    C channels of the latent Z
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from .spadain import SPAdaINResBlock
+
+
+class SPAdaINDecoder(nn.Module):
+    """Stack of (Linear, SPAdaINResBlock) pairs and a head to 3 coordinates.
+
+    The first block skips instance norm, as in NPT's max-pooling model: Z holds a pose
+    code that is constant over vertices, and a norm over vertices would erase it.
+
+    Args:
+        channels: C, width of the latent Z (the input is C + 3 wide).
+        widths: width of each block, e.g. (C + 3, (C + 3) // 2, (C + 3) // 4).
+        output: "offset" returns target + head(x); "absolute" returns NPT's 2 * tanh(head(x)).
+    """
+
+    def __init__(self, channels: int, widths: tuple[int, ...], output: str = "offset") -> None:
+        super().__init__()
+        if output not in ("offset", "absolute"):
+            raise ValueError(f"output must be 'offset' or 'absolute', got {output!r}")
+        self.output = output
+        sizes = (channels + 3, *widths)
+        last = len(widths) - 1
+        # A Linear feeding a normalising block needs no bias (the norm removes it), and a
+        # block feeding a normalising block needs no output bias: see SPAdaINResBlock.
+        self.projections = nn.ModuleList(
+            nn.Linear(c_in, c_out, bias=(i == 0))
+            for i, (c_in, c_out) in enumerate(zip(sizes[:-1], sizes[1:]))
+        )
+        self.blocks = nn.ModuleList(
+            SPAdaINResBlock(width, normalize=(i > 0), out_bias=(i == last))
+            for i, width in enumerate(widths)
+        )
+        self.head = nn.Linear(widths[-1], 3)
+
+    def forward(self, z: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Decode every frame's latent onto the target.
+
+        Args:
+            z: FloatTensor of shape (B, T, N2, C), per-vertex, per-frame latent.
+            target: FloatTensor of shape (B, N2, 3), target coordinates in metres.
+
+        Returns:
+            FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
+        """
+        B, T, N2, C = z.shape
+        xyz = target[:, None]  # (B, 1, N2, 3), broadcast over frames
+        x = torch.cat([z, xyz.expand(B, T, N2, 3)], dim=-1)  # (B, T, N2, C + 3)
+        for projection, block in zip(self.projections, self.blocks):
+            x = block(projection(x), xyz)  # (B, T, N2, width)
+        out = self.head(x)  # (B, T, N2, 3)
+        if self.output == "offset":
+            return xyz + out
+        return 2 * torch.tanh(out)  # NPT: coordinates within (-2, 2) m

@@ -1,0 +1,72 @@
+"""Per-vertex encoder shared by the driving frames and the target (NPT; paper 3.1).
+
+Glossary:
+    B  batch            T  frames
+    N  vertices (N1 for a driving frame, N2 for the target)
+    C  channels (config.channels)
+
+Layout is (..., N, C): an ``nn.Linear`` applied to the last axis is the papers' 1x1
+Conv1d over vertices, with no transposes.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+IN_EPS = 1e-5  # the eps of torch.nn.InstanceNorm1d, so results match NPT's layers
+
+
+def vertex_instance_norm(x: torch.Tensor, eps: float = IN_EPS) -> torch.Tensor:
+    """Instance normalisation over the vertex axis, no affine, instance statistics always.
+
+    Equals ``F.instance_norm`` on the (B, C, N) transpose: for every sample and channel,
+    subtract the mean over vertices and divide by sqrt(biased variance + eps). There are no
+    running statistics, so train and eval behave the same (as NPT's InstanceNorm1d).
+
+    Args:
+        x: FloatTensor of shape (..., N, C).
+
+    Returns:
+        FloatTensor of shape (..., N, C).
+    """
+    mean = x.mean(dim=-2, keepdim=True)  # (..., 1, C)
+    var = x.var(dim=-2, keepdim=True, unbiased=False)  # (..., 1, C)
+    # eps inside the sqrt, as torch does: a channel constant over vertices maps to 0, not NaN.
+    return (x - mean) * torch.rsqrt(var + eps)
+
+
+class VertexEncoder(nn.Module):
+    """Per-vertex MLP 3 -> 64 -> 128 -> C, each Linear followed by instance norm and ReLU.
+
+    Because every vertex is processed alike and the norm pools over all vertices, the
+    features are equivariant to vertex order; the norm also makes them invariant to
+    translating (and uniformly scaling) the mesh.
+
+    Args:
+        channels: C, the output width.
+        widths: hidden widths, (64, 128) in NPT.
+    """
+
+    def __init__(self, channels: int, widths: tuple[int, ...] = (64, 128)) -> None:
+        super().__init__()
+        sizes = (3, *widths, channels)
+        # No bias: the instance norm right after subtracts the per-channel mean, so a bias
+        # would be a dead parameter (zero gradient).
+        self.layers = nn.ModuleList(
+            nn.Linear(c_in, c_out, bias=False) for c_in, c_out in zip(sizes[:-1], sizes[1:])
+        )
+
+    def forward(self, xyz: torch.Tensor) -> torch.Tensor:
+        """Encode vertices.
+
+        Args:
+            xyz: FloatTensor of shape (B, N, 3) or (B, T, N, 3), coordinates in metres.
+
+        Returns:
+            FloatTensor of shape (B, N, C) or (B, T, N, C), non-negative features.
+        """
+        x = xyz
+        for layer in self.layers:
+            x = torch.relu(vertex_instance_norm(layer(x)))  # (..., N, width)
+        return x

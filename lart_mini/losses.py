@@ -1,0 +1,168 @@
+"""Training losses (paper eq. 3-4; NPT; 3D-CODED; LIMP) and the PMD metric (NPT).
+
+All coordinates are in metres, so squared errors are in m^2.
+
+Glossary:
+    B  batch    T  frames    N vertices    F faces    S sampled vertices
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def _check_xyz(name: str, x: torch.Tensor, min_dims: int = 2) -> None:
+    if x.dim() < min_dims or x.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (..., N, 3), got {tuple(x.shape)}")
+
+
+def reconstruction_loss(pred: torch.Tensor, gt: torch.Tensor) -> torch.Tensor:
+    """Mean squared vertex error, averaged over every coordinate (NPT's training loss).
+
+    Args:
+        pred: FloatTensor of shape (..., N, 3), metres.
+        gt: FloatTensor of the same shape, metres.
+
+    Returns:
+        Scalar FloatTensor, m^2.
+    """
+    _check_xyz("pred", pred)
+    if pred.shape != gt.shape:
+        raise ValueError(f"pred and gt must have one shape, got {tuple(pred.shape)} and "
+                         f"{tuple(gt.shape)}")
+    return (pred - gt).square().mean()
+
+
+def edge_loss(pred: torch.Tensor, target: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
+    """Edge-length ratio loss (NPT, from 3D-CODED): keep the target's edge lengths.
+
+    For every face, sum over its 3 edges |len_pred / len_target - 1|, then average over
+    faces (and batch and frames). Scale-free, so it penalises stretching, not size.
+
+    Args:
+        pred: FloatTensor of shape (B, N, 3) or (B, T, N, 3), the decoded meshes (metres).
+        target: FloatTensor of shape (B, N, 3), the target mesh whose edges are the reference.
+        faces: LongTensor of shape (F, 3) shared by the batch, or (B, F, 3) per sample
+            (our data re-indexes faces per sample after shuffling vertices).
+
+    Returns:
+        Scalar FloatTensor (dimensionless).
+    """
+    if pred.dim() not in (3, 4) or pred.shape[-1] != 3:
+        raise ValueError(f"pred must have shape (B, N, 3) or (B, T, N, 3), got {tuple(pred.shape)}")
+    B, N = pred.shape[0], pred.shape[-2]
+    if target.shape != (B, N, 3):
+        raise ValueError(f"target must have shape (B, N, 3) = {(B, N, 3)}, "
+                         f"got {tuple(target.shape)}")
+    if faces.dim() == 2:
+        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
+    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
+        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
+    pred4 = pred if pred.dim() == 4 else pred[:, None]  # (B, T, N, 3)
+
+    def lengths(verts: torch.Tensor) -> torch.Tensor:  # (B, T, N, 3) -> (B, T, F, 3)
+        Bv, T = verts.shape[:2]
+        idx = faces.reshape(B, 1, -1, 1).expand(Bv, T, -1, 3)  # (B, T, F*3, 3)
+        corners = verts.gather(2, idx).view(Bv, T, -1, 3, 3)  # (B, T, F, corner, xyz)
+        edges = corners - corners.roll(-1, dims=3)  # edges 0-1, 1-2, 2-0: (B, T, F, 3, 3)
+        return torch.linalg.vector_norm(edges, dim=-1)  # (B, T, F, 3)
+
+    len_pred = lengths(pred4)  # (B, T, F, 3)
+    # Clamp guards against degenerate (zero-length) edges in the target mesh.
+    len_target = lengths(target[:, None]).clamp_min(1e-12)  # (B, 1, F, 3)
+    return (len_pred / len_target - 1).abs().sum(-1).mean()
+
+
+def _pairwise_distances(x: torch.Tensor) -> torch.Tensor:
+    """Euclidean distance matrix with a zero (not NaN) gradient at zero distance.
+
+    Args:
+        x: FloatTensor of shape (B, S, 3).
+
+    Returns:
+        FloatTensor of shape (B, S, S).
+    """
+    sq = (x[:, :, None] - x[:, None]).square().sum(-1)  # (B, S, S)
+    positive = sq > 0
+    # sqrt'(0) is infinite: take the root only where it is safe, 0 elsewhere.
+    root = sq.where(positive, torch.ones_like(sq)).sqrt()  # (B, S, S)
+    return root.where(positive, torch.zeros_like(sq))
+
+
+def latent_metric_loss(pred_interp: torch.Tensor, gt_start: torch.Tensor, gt_end: torch.Tensor,
+                       alpha: torch.Tensor | float, idx: torch.Tensor) -> torch.Tensor:
+    """Latent metric regularisation (LIMP; paper eq. 3-4).
+
+    The mesh decoded from (1 - alpha) Z^1 + alpha Z^T should have the distances
+    D_ref = (1 - alpha) D(GT^1) + alpha D(GT^T). Measured on a vertex subset, since a
+    full distance matrix at 6,890 vertices is 181 MB, with LIMP's relative error
+    ((D_pred - D_ref) / (D_ref + 1e-3))^2 averaged over the ordered pairs i != j of the
+    subset (the diagonal is 0 = 0 and is left out). We use Euclidean distances over all
+    sampled pairs, where LIMP used geodesically local pairs.
+
+    Args:
+        pred_interp: FloatTensor of shape (B, N, 3), the decoded interpolated mesh (metres).
+        gt_start: FloatTensor of shape (B, N, 3), ground truth at the window's first frame.
+        gt_end: FloatTensor of shape (B, N, 3), ground truth at the window's last frame.
+        alpha: FloatTensor of shape (B,) (or a float), the interpolation weights.
+        idx: LongTensor of shape (S,) shared by the batch or (B, S), S >= 2 vertex indices.
+
+    Returns:
+        Scalar FloatTensor (dimensionless).
+    """
+    for name, x in (("pred_interp", pred_interp), ("gt_start", gt_start), ("gt_end", gt_end)):
+        if x.dim() != 3 or x.shape[-1] != 3 or x.shape != pred_interp.shape:
+            raise ValueError(f"{name} must have shape (B, N, 3) like pred_interp "
+                             f"{tuple(pred_interp.shape)}, got {tuple(x.shape)}")
+    B = pred_interp.shape[0]
+    alpha = torch.as_tensor(alpha, dtype=pred_interp.dtype, device=pred_interp.device)
+    alpha = alpha.expand(B) if alpha.dim() == 0 else alpha
+    if alpha.shape != (B,):
+        raise ValueError(f"alpha must have shape (B,) = ({B},), got {tuple(alpha.shape)}")
+    if idx.dim() == 1:
+        idx = idx[None].expand(B, -1)  # (B, S)
+    if idx.dim() != 2 or idx.shape[0] != B or idx.shape[1] < 2:
+        raise ValueError(f"idx must have shape (S,) or (B, S) with S >= 2, got {tuple(idx.shape)}")
+
+    def subset(x: torch.Tensor) -> torch.Tensor:  # (B, N, 3) -> (B, S, 3)
+        return x.gather(1, idx[..., None].expand(-1, -1, 3))
+
+    a = alpha[:, None, None]  # (B, 1, 1)
+    d_start = _pairwise_distances(subset(gt_start))  # (B, S, S)
+    d_end = _pairwise_distances(subset(gt_end))  # (B, S, S)
+    d_ref = (1 - a) * d_start + a * d_end  # (B, S, S), paper eq. 4
+    d_pred = _pairwise_distances(subset(pred_interp))  # (B, S, S)
+    S = idx.shape[1]
+    off_diagonal = ~torch.eye(S, dtype=torch.bool, device=idx.device)  # (S, S)
+    rel = ((d_pred - d_ref) / (d_ref + 1e-3)).square()  # (B, S, S)
+    return rel[:, off_diagonal].mean()
+
+
+def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.Tensor:
+    """Point-wise mesh distance, NPT's evaluation protocol (an MSE in m^2).
+
+    Each mesh (each frame) is first centred on its own bounding-box centre, then the
+    squared difference is averaged over vertices and xyz (and frames, batch). Papers
+    report it x 1e-4: multiply by 1e4 to compare with their tables.
+
+    Args:
+        pred: FloatTensor of shape (..., N, 3), metres, vertex order of gt.
+        gt: FloatTensor of the same shape, metres.
+        reduction: "mean" for one scalar, "none" for one value per mesh, shape (...).
+
+    Returns:
+        FloatTensor, m^2: a scalar, or of shape (...) for ``reduction="none"``.
+    """
+    _check_xyz("pred", pred)
+    if pred.shape != gt.shape:
+        raise ValueError(f"pred and gt must have one shape, got {tuple(pred.shape)} and "
+                         f"{tuple(gt.shape)}")
+    if reduction not in ("mean", "none"):
+        raise ValueError(f"reduction must be 'mean' or 'none', got {reduction!r}")
+
+    def centred(x: torch.Tensor) -> torch.Tensor:
+        centre = (x.amin(dim=-2, keepdim=True) + x.amax(dim=-2, keepdim=True)) / 2  # (..., 1, 3)
+        return x - centre
+
+    per_mesh = (centred(pred) - centred(gt)).square().mean(dim=(-2, -1))  # (...)
+    return per_mesh.mean() if reduction == "mean" else per_mesh

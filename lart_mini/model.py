@@ -1,0 +1,157 @@
+"""LART: the whole model, encoder -> pose code -> temporal mixing -> attention -> decoder.
+
+Pipeline (paper sec. 3, Fig. 2), with the sizes of one call:
+
+    driving (B, T, N1, 3) --encoder--> (B, T, N1, C) --max over N1 + time emb--> (B, T, C)
+        --temporal Transformer--> (B, T, C) --copy to target vertices--> (B, T, N2, C)
+    target (B, N2, 3) --encoder--> (B, N2, C) --queries--\
+    Z = gamma * CrossAttention(target, driving) + pose code        (B, T, N2, C)
+    output = SPAdaINDecoder(Z, target)                             (B, T, N2, 3)
+
+``encode`` and ``decode`` are exposed so a caller can interpolate latents,
+(1 - alpha) Z^1 + alpha Z^T, as the latent metric loss (paper eq. 3-4) and
+interpolation at inference need.
+
+Glossary:
+    B  batch    T  frames    N1 driving vertices    N2 target vertices    C channels
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from .attention import CrossAttention
+from .config import LARTConfig
+from .decoder import SPAdaINDecoder
+from .encoder import VertexEncoder
+from .positional import PoseCode, expand_to_target
+from .temporal import TemporalTransformer
+
+
+def _shape_str(x: torch.Tensor) -> str:
+    return str(tuple(x.shape))
+
+
+class LART(nn.Module):
+    """Motion transfer from a driving sequence onto a target mesh, with no correspondence given.
+
+    Vertex order is free on both sides: the output follows the target's order, and the
+    driving meshes' order does not matter (up to float rounding). N1 and N2 may differ.
+
+    Args:
+        config: sizes and flags; ``None`` uses the CPU-sized defaults.
+    """
+
+    def __init__(self, config: LARTConfig | None = None) -> None:
+        super().__init__()
+        self.config = config = config if config is not None else LARTConfig()
+        C = config.channels
+        self.encoder = VertexEncoder(C, config.encoder_widths)
+        self.pose_code = PoseCode(C, config.max_frames, config.temporal_embedding)
+        self.temporal = TemporalTransformer(
+            C, config.temporal_layers, config.temporal_heads, config.temporal_ff_mult,
+            config.dropout, enabled=config.use_temporal,
+        )
+        self.attention = (CrossAttention(C, config.key_dim, config.attention_chunk, config.max_keys)
+                          if config.use_attention else None)
+        self.decoder = SPAdaINDecoder(C, config.decoder_channels, config.output)
+
+    def _check_inputs(self, driving: torch.Tensor, target: torch.Tensor, frame_offset: int) -> None:
+        if driving.dim() != 4 or driving.shape[-1] != 3:
+            raise ValueError(f"driving must have shape (B, T, N1, 3), got {_shape_str(driving)}")
+        if target.dim() != 3 or target.shape[-1] != 3:
+            raise ValueError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+        if driving.shape[0] != target.shape[0]:
+            raise ValueError(f"driving and target must have the same batch size B, got "
+                             f"{_shape_str(driving)} and {_shape_str(target)}")
+        if 0 in driving.shape or 0 in target.shape:
+            raise ValueError(f"empty input: driving {_shape_str(driving)}, "
+                             f"target {_shape_str(target)}")
+        if not (driving.is_floating_point() and target.is_floating_point()):
+            raise ValueError("driving and target must be floating point tensors")
+        T = driving.shape[1]
+        if self.config.temporal_embedding and not 0 <= frame_offset <= self.config.max_frames - T:
+            raise ValueError(f"frame_offset + T must be within max_frames="
+                             f"{self.config.max_frames}, got frame_offset={frame_offset}, T={T}")
+
+    def encode(self, driving: torch.Tensor, target: torch.Tensor,
+               frame_offset: int = 0) -> torch.Tensor:
+        """The per-vertex, per-frame latent Z, after attention and before decoding.
+
+        Args:
+            driving: FloatTensor of shape (B, T, N1, 3), the driving sequence in metres.
+            target: FloatTensor of shape (B, N2, 3), the target mesh in metres.
+            frame_offset: temporal-embedding index of the first frame (for windows).
+
+        Returns:
+            FloatTensor of shape (B, T, N2, C).
+        """
+        self._check_inputs(driving, target, frame_offset)
+        N2 = target.shape[1]
+        driving_features = self.encoder(driving)  # (B, T, N1, C)
+        code = self.pose_code(driving_features, frame_offset)  # (B, T, C)
+        code = self.temporal(code)  # (B, T, C)
+        pose = expand_to_target(code, N2)  # (B, T, N2, C)
+        if self.attention is None:
+            return pose
+        target_features = self.encoder(target)  # (B, N2, C)
+        return self.attention(target_features, driving_features, driving, pose)  # (B, T, N2, C)
+
+    def decode(self, z: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Decode latents onto the target.
+
+        Args:
+            z: FloatTensor of shape (B, T, N2, C), e.g. from :meth:`encode` or a blend
+                of two of its frames (keep a T axis of 1 for a single latent).
+            target: FloatTensor of shape (B, N2, 3), metres.
+
+        Returns:
+            FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
+        """
+        C = self.config.channels
+        if target.dim() != 3 or target.shape[-1] != 3:
+            raise ValueError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+        B, N2 = target.shape[:2]
+        if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
+            raise ValueError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
+                             f"got {_shape_str(z)}")
+        return self.decoder(z, target)
+
+    def forward(self, driving: torch.Tensor, target: torch.Tensor,
+                frame_offset: int = 0) -> torch.Tensor:
+        """Transfer the driving motion onto the target.
+
+        Args:
+            driving: FloatTensor of shape (B, T, N1, 3), the driving sequence in metres,
+                any vertex order; 1 <= T and frame_offset + T <= config.max_frames.
+            target: FloatTensor of shape (B, N2, 3), the target mesh in metres, any pose.
+            frame_offset: temporal-embedding index of the first frame (sliding windows).
+
+        Returns:
+            FloatTensor of shape (B, T, N2, 3): the target in each driving pose, metres,
+            in the target's vertex order.
+        """
+        return self.decode(self.encode(driving, target, frame_offset), target)
+
+    @torch.no_grad()
+    def correspondence(self, driving_frame: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Soft correspondence of one driving frame, for SMALL meshes (notebooks).
+
+        Row n is the attention distribution of target vertex n over all driving vertices
+        (no ``max_keys`` subsample, so it is what ``forward`` uses when N1 <= max_keys).
+
+        Args:
+            driving_frame: FloatTensor of shape (B, N1, 3), metres.
+            target: FloatTensor of shape (B, N2, 3), metres.
+
+        Returns:
+            FloatTensor of shape (B, N2, N1); rows sum to 1.
+        """
+        if self.attention is None:
+            raise ValueError("correspondence needs config.use_attention=True")
+        if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
+            raise ValueError(f"driving_frame must have shape (B, N1, 3), "
+                             f"got {_shape_str(driving_frame)}")
+        self._check_inputs(driving_frame[:, None], target, 0)
+        return self.attention.weights(self.encoder(target), self.encoder(driving_frame))

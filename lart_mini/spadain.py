@@ -1,0 +1,95 @@
+"""Spatially adaptive instance normalisation, SPAdaIN (NPT), and its residual block.
+
+The target's raw coordinates modulate every normalised feature map, vertex by vertex:
+the decoder keeps being told *whose* surface it is shaping (NPT, CVPR 2020, sec. 3.2).
+
+Glossary:
+    B  batch    T  frames    N2 target vertices    C channels of the block
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from .encoder import vertex_instance_norm
+
+
+class SPAdaIN(nn.Module):
+    """out = IN(x) * (1 + gamma(xyz)) + beta(xyz), gamma and beta per-vertex Linear(3, C).
+
+    NPT writes ``IN(x) * gamma(xyz) + beta(xyz)``. We use the (1 + gamma)
+    re-parameterisation with gamma and beta zero-initialised (as x-transformers and
+    3D-CoreNet do), so every SPAdaIN starts as a plain instance norm; the family of
+    functions is the same (gamma's bias absorbs the 1).
+
+    ``normalize=False`` drops the instance norm: NPT's max-pooling model does this in
+    its first decoder block (``SPAdaIN1``), because instance norm over vertices would erase
+    a pose code that is the same at every vertex.
+
+    Args:
+        channels: C, width of x.
+        normalize: apply the instance norm over vertices first.
+    """
+
+    def __init__(self, channels: int, normalize: bool = True) -> None:
+        super().__init__()
+        self.normalize = normalize
+        self.gamma = nn.Linear(3, channels)
+        self.beta = nn.Linear(3, channels)
+        for layer in (self.gamma, self.beta):
+            nn.init.zeros_(layer.weight)
+            nn.init.zeros_(layer.bias)
+
+    def forward(self, x: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+        """Modulate x by the target coordinates.
+
+        Args:
+            x: FloatTensor of shape (B, T, N2, C) (any leading dims).
+            xyz: FloatTensor of shape (B, 1, N2, 3), target coordinates in metres,
+                broadcast over the frames.
+
+        Returns:
+            FloatTensor of shape (B, T, N2, C).
+        """
+        if self.normalize:
+            x = vertex_instance_norm(x)  # (B, T, N2, C)
+        return x * (1 + self.gamma(xyz)) + self.beta(xyz)  # (B, T, N2, C)
+
+
+class SPAdaINResBlock(nn.Module):
+    """NPT's residual block: main = SPAdaIN-ReLU-Linear-SPAdaIN-ReLU-Linear,
+    shortcut = SPAdaIN-ReLU-Linear, out = main + shortcut. Width C in and out.
+
+    Args:
+        channels: C.
+        normalize: use instance norm in the block's SPAdaINs (False for NPT's first block).
+        out_bias: give the two output Linears a bias. The decoder turns it off when the
+            next block normalises, since instance norm removes a per-channel constant and
+            such a bias would never receive a gradient.
+    """
+
+    def __init__(self, channels: int, normalize: bool = True, out_bias: bool = True) -> None:
+        super().__init__()
+        self.norm1 = SPAdaIN(channels, normalize)
+        # conv1 feeds norm2 directly: its bias is dead if norm2 normalises.
+        self.conv1 = nn.Linear(channels, channels, bias=not normalize)
+        self.norm2 = SPAdaIN(channels, normalize)
+        self.conv2 = nn.Linear(channels, channels, bias=out_bias)
+        self.norm_res = SPAdaIN(channels, normalize)
+        self.conv_res = nn.Linear(channels, channels, bias=out_bias)
+
+    def forward(self, x: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+        """Apply the block.
+
+        Args:
+            x: FloatTensor of shape (B, T, N2, C).
+            xyz: FloatTensor of shape (B, 1, N2, 3), target coordinates in metres.
+
+        Returns:
+            FloatTensor of shape (B, T, N2, C).
+        """
+        main = self.conv1(torch.relu(self.norm1(x, xyz)))  # (B, T, N2, C)
+        main = self.conv2(torch.relu(self.norm2(main, xyz)))  # (B, T, N2, C)
+        shortcut = self.conv_res(torch.relu(self.norm_res(x, xyz)))  # (B, T, N2, C)
+        return main + shortcut
