@@ -19,12 +19,12 @@ from .template import Resolution, Template, build_template
 
 #: Vertex counts per resolution: a CPU tutorial size, SMPL's count, MG-cloth's scale.
 RESOLUTIONS = {
-    "small": Resolution(vertices=1200, spacing=0.008, skin_tau=0.014),
-    "smpl": Resolution(vertices=6890, spacing=0.006, skin_tau=0.014),
-    "detailed": Resolution(
-        vertices=28000, spacing=0.0035, skin_tau=0.014, fold_wavelength=0.05, fold_amplitude=0.003
-    ),
+    "small": Resolution(vertices=1200, spacing=0.008),
+    "smpl": Resolution(vertices=6890, spacing=0.006),
+    "detailed": Resolution(vertices=28000, spacing=0.0035, fold_wavelength=0.05, fold_amplitude=0.003),
 }
+#: The resolution whose surface-diffused weights every other resolution copies.
+WEIGHT_REFERENCE = "smpl"
 
 _SHOULDER = np.array([0.175, 1.425, -0.025])
 _ARM_DIR = np.array([np.cos(np.pi / 4), -np.sin(np.pi / 4), 0.0])  # A-pose, 45 degrees down
@@ -117,6 +117,7 @@ def humanoid(resolution: str = "small") -> Template:
         raise ValueError(f"resolution must be one of {sorted(RESOLUTIONS)}, got {resolution!r}")
     res = RESOLUTIONS[resolution]
     skeleton = rest_skeleton()
+    reference = None if resolution == WEIGHT_REFERENCE else humanoid(WEIGHT_REFERENCE)
     return build_template(
-        f"humanoid-{resolution}", skeleton, primitives(skeleton, folds=res.fold_amplitude > 0), res
+        f"humanoid-{resolution}", skeleton, primitives(skeleton, folds=res.fold_amplitude > 0), res, reference
     )

@@ -136,8 +136,8 @@ def _gait(t, amp, freq, phase, stride, knee, arm, bob, lean):
         "right_knee.flex": knee * amp * (0.55 + 0.45 * np.sin(w + 1.2 + np.pi)),
         "left_ankle.flex": 0.15 * amp * np.sin(w + 0.6),
         "right_ankle.flex": -0.15 * amp * np.sin(w + 0.6),
-        "left_shoulder.abduct": np.full_like(t, -0.65),
-        "right_shoulder.abduct": np.full_like(t, -0.65),
+        "left_shoulder.abduct": np.full_like(t, -0.55),
+        "right_shoulder.abduct": np.full_like(t, -0.55),
         "left_shoulder.flex": -arm * amp * s,
         "right_shoulder.flex": arm * amp * s,
         "left_elbow.flex": 0.35 + 0.25 * amp * (1 - s),
@@ -156,7 +156,7 @@ def walk(t, amp=1.0, freq=0.9, phase=0.0, side=1):
 
 
 def run(t, amp=1.0, freq=1.35, phase=0.0, side=1):
-    d, root = _gait(t, amp, freq, phase, stride=0.75, knee=1.5, arm=0.6, bob=0.07, lean=0.2)
+    d, root = _gait(t, amp, freq, phase, stride=0.58, knee=1.5, arm=0.6, bob=0.07, lean=0.2)
     d["left_elbow.flex"] = d["left_elbow.flex"] * 0 + 1.4
     d["right_elbow.flex"] = d["right_elbow.flex"] * 0 + 1.4
     return d, root
@@ -165,8 +165,8 @@ def run(t, amp=1.0, freq=1.35, phase=0.0, side=1):
 def jumping_jacks(t, amp=1.0, freq=0.8, phase=0.0, side=1):
     c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)   # 0 closed .. 1 open
     d = {
-        "left_shoulder.abduct": -0.7 + 2.6 * amp * c,
-        "right_shoulder.abduct": -0.7 + 2.6 * amp * c,
+        "left_shoulder.abduct": -0.55 + 2.45 * amp * c,
+        "right_shoulder.abduct": -0.55 + 2.45 * amp * c,
         "left_hip.abduct": 0.45 * amp * c,
         "right_hip.abduct": 0.45 * amp * c,
         "left_elbow.flex": 0.2 + 0.2 * c,
@@ -179,10 +179,10 @@ def squat(t, amp=1.0, freq=0.4, phase=0.0, side=1):
     c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)   # 0 standing .. 1 down
     d = {
         "left_hip.flex": 1.5 * amp * c, "right_hip.flex": 1.5 * amp * c,
-        "left_knee.flex": 2.0 * amp * c, "right_knee.flex": 2.0 * amp * c,
+        "left_knee.flex": 1.8 * amp * c, "right_knee.flex": 1.8 * amp * c,
         "left_ankle.flex": 0.35 * amp * c, "right_ankle.flex": 0.35 * amp * c,
         "pelvis.flex": 0.35 * amp * c,
-        "left_shoulder.abduct": -0.7 + 0.1 * c, "right_shoulder.abduct": -0.7 + 0.1 * c,
+        "left_shoulder.abduct": -0.55 + 0.1 * c, "right_shoulder.abduct": -0.55 + 0.1 * c,
         "left_shoulder.flex": 1.5 * amp * c, "right_shoulder.flex": 1.5 * amp * c,
     }
     return d, np.stack([0 * t, -0.35 * amp * c, 0 * t], axis=1)
@@ -195,7 +195,7 @@ def wave(t, amp=1.0, freq=1.3, phase=0.0, side=1):
         me + "shoulder.abduct": 1.6 + 0.15 * np.sin(0.5 * w),
         me + "elbow.flex": 1.2 + 0.4 * amp * np.sin(w),
         me + "wrist.flex": 0.4 * amp * np.sin(w + 0.5),
-        other + "shoulder.abduct": np.full_like(t, -0.65),
+        other + "shoulder.abduct": np.full_like(t, -0.55),
         "neck.side": 0.1 * np.sin(0.5 * w) * side,
     }
     return d, np.zeros((len(t), 3))
@@ -284,7 +284,7 @@ def bow(t, amp=1.0, freq=0.3, phase=0.0, side=1):
         "neck.flex": 0.3 * amp * c,
         # the bow is a hip flexion: the legs stay near upright while the root pitches
         "left_hip.flex": 0.7 * amp * c, "right_hip.flex": 0.7 * amp * c,
-        "left_shoulder.abduct": -0.7 + 0 * t, "right_shoulder.abduct": -0.7 + 0 * t,
+        "left_shoulder.abduct": -0.55 + 0 * t, "right_shoulder.abduct": -0.55 + 0 * t,
         "left_shoulder.flex": 0.6 * amp * c, "right_shoulder.flex": 0.6 * amp * c,
     }
     return d, np.zeros((len(t), 3))

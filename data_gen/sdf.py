@@ -154,3 +154,26 @@ def smooth_union_grid(primitives, lo, hi, spacing, k, fold_wavelength=0.0, fold_
     if fold_amplitude > 0:
         volume -= fold_acc / np.maximum(acc, 1e-300)
     return volume, origin
+
+
+def union_distance(primitives, points, k, fold_wavelength=0.0, fold_amplitude=0.0) -> np.ndarray:
+    """The same field as `smooth_union_grid`, at arbitrary points (P, 3) -> (P,)."""
+    d = primitive_distances(primitives, points)
+    shift = d.min(axis=1, keepdims=True)  # log-sum-exp, shifted for stability
+    e = np.exp(-(d - shift) / k)
+    field = shift[:, 0] - k * np.log(e.sum(axis=1))
+    if fold_amplitude > 0:
+        folds = np.stack([fold_height(p, points, fold_wavelength, fold_amplitude) if p.folds
+                          else np.zeros(len(points)) for p in primitives], axis=1)
+        field -= (e * folds).sum(axis=1) / e.sum(axis=1)
+    return field
+
+
+def project_to_surface(primitives, points, k, fold_wavelength=0.0, fold_amplitude=0.0, steps=3, h=1e-4):
+    """Move points (P, 3) onto the zero set by Newton steps along the field's gradient."""
+    f = lambda p: union_distance(primitives, p, k, fold_wavelength, fold_amplitude)  # noqa: E731
+    for _ in range(steps):
+        d = f(points)
+        grad = np.stack([(f(points + h * e) - f(points - h * e)) / (2 * h) for e in np.eye(3)], axis=1)
+        points = points - (d / np.maximum(np.sum(grad * grad, axis=1), 1e-12))[:, None] * grad
+    return points

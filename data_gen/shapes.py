@@ -90,7 +90,8 @@ def _bone_scales(skeleton: Skeleton, shape: Shape) -> np.ndarray:
         return rest[J[child]] - rest[J[j]]
 
     s = shape
-    scales[J["pelvis"]] = np.diag([s.hip_width * s.torso_girth, s.torso_length, s.torso_girth])
+    # Thick thighs widen the hips too, so they never overlap at the groin.
+    scales[J["pelvis"]] = np.diag([s.hip_width * max(s.torso_girth, s.leg_girth), s.torso_length, s.torso_girth])
     for name in ("spine1", "spine2", "spine3"):
         scales[J[name]] = np.diag([s.torso_girth, s.torso_length, s.torso_girth])
     scales[J["neck"]] = np.diag([1.0, s.torso_length, 1.0])

@@ -15,11 +15,14 @@ import numpy as np
 import trimesh
 from skimage.measure import marching_cubes
 
-from .sdf import owner_softmax, primitive_distances, smooth_union_grid
+from .sdf import owner_softmax, primitive_distances, project_to_surface, smooth_union_grid
 from .skeleton import Skeleton
 
 #: Bump when meshing or weighting changes, so stale caches are rebuilt, not reused.
-TEMPLATE_VERSION = 1
+TEMPLATE_VERSION = 3
+#: Relaxation rounds after decimation, and the triangle quality they mend (see `_relax`).
+RELAX_ROUNDS = 20
+SLIVER_QUALITY = 0.2
 #: Skinning weights under this are dropped (then rows renormalised), so vertices far from
 #: a joint are bound to one bone exactly and move rigidly with it.
 WEIGHT_FLOOR = 0.02
@@ -29,11 +32,17 @@ UNION_K = 0.012
 
 @dataclass(frozen=True)
 class Resolution:
-    """How to mesh a template: exact vertex count, grid spacing (m), skinning softness (m)."""
+    """How to mesh a template: exact vertex count, grid spacing (m), skinning softness (m).
+
+    `skin_smoothing` is the number of surface diffusion steps applied to the weights of a
+    reference template; other templates copy the reference's weights (closest point), so
+    a shape and pose mean the same body at every resolution.
+    """
 
     vertices: int
     spacing: float
-    skin_tau: float
+    skin_tau: float = 0.01
+    skin_smoothing: int = 30
     fold_wavelength: float = 0.0
     fold_amplitude: float = 0.0
 
@@ -99,19 +108,72 @@ def _mesh_exact(volume, origin, spacing, num_vertices) -> trimesh.Trimesh:
     return out
 
 
-def skinning_weights(vertices, primitives, num_joints, tau) -> np.ndarray:
-    """Smooth skinning weights (N, J) from the primitives' distances, sparse and normalised."""
-    owners = np.array([p.owner for p in primitives])
-    w = owner_softmax(primitive_distances(primitives, vertices), owners, num_joints, tau)
-    w[w < WEIGHT_FLOOR] = 0.0
+def _relax(mesh: trimesh.Trimesh, primitives, res: Resolution) -> trimesh.Trimesh:
+    """Mend sliver triangles without changing the surface or the topology.
+
+    Quadric decimation leaves slivers (areas down to 1e-12 m^2) whose near-zero edges would
+    make edge-length ratios, and so the edge loss, blow up. Each round moves the vertices
+    of poorly shaped triangles halfway to their neighbours' mean and projects them back
+    onto the body's implicit surface. Other vertices stay put: smoothing everything would
+    slide the vertices off the finger and toe tips and shrink the bounding box, which the
+    centring of every mesh depends on.
+    """
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces)
+    laplacian = trimesh.smoothing.laplacian_calculation(mesh, equal_weight=True)
+    for _ in range(RELAX_ROUNDS):
+        tri = v[faces]
+        edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
+        area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+        # 4 area / (sqrt 3 longest^2) is 1 for an equilateral triangle, 0 for a sliver
+        bad = 4 * area / (np.sqrt(3) * edges.max(axis=1) ** 2) < SLIVER_QUALITY
+        move = np.unique(faces[bad])
+        if len(move) == 0:
+            break
+        v[move] = 0.5 * v[move] + 0.5 * (laplacian @ v)[move]
+        v[move] = project_to_surface(primitives, v[move], UNION_K, res.fold_wavelength, res.fold_amplitude)
+    return trimesh.Trimesh(v, faces, process=False)
+
+
+def _sparsify(w: np.ndarray) -> np.ndarray:
+    w = np.where(w < WEIGHT_FLOOR, 0.0, w)
     return w / w.sum(axis=1, keepdims=True)
 
 
-def build_template(name: str, skeleton: Skeleton, primitives, res: Resolution) -> Template:
-    """Mesh, weight and cache a template (see module docstring); cheap after the first call."""
-    key = hashlib.sha256(
-        repr((TEMPLATE_VERSION, UNION_K, WEIGHT_FLOOR, res, primitives, skeleton.rest_joints.tolist())).encode()
-    ).hexdigest()[:16]
+def skinning_weights(mesh: trimesh.Trimesh, primitives, num_joints, tau, smoothing) -> np.ndarray:
+    """Smooth skinning weights (N, J), sparse, rows summing to 1.
+
+    Start from the primitives' soft partition, then diffuse along the surface: a blend that
+    spreads over the surface (not through space) widens the bend zone at the shoulders and
+    hips, which keeps LBS from pinching the armpit and groin, and never leaks across the
+    gap between the thighs.
+    """
+    owners = np.array([p.owner for p in primitives])
+    w = owner_softmax(primitive_distances(primitives, mesh.vertices), owners, num_joints, tau)
+    laplacian = trimesh.smoothing.laplacian_calculation(mesh, equal_weight=False)
+    for _ in range(smoothing):
+        w = laplacian @ w
+    return _sparsify(w)
+
+
+def transfer_weights(reference: "Template", vertices: np.ndarray) -> np.ndarray:
+    """Weights (N, J) at points near the reference surface: barycentric at the closest point."""
+    ref = trimesh.Trimesh(reference.vertices, reference.faces, process=False)
+    closest, _, tri = trimesh.proximity.closest_point(ref, vertices)
+    bary = trimesh.triangles.points_to_barycentric(ref.triangles[tri], closest)
+    return _sparsify(np.einsum("pk,pkj->pj", bary, reference.weights[reference.faces[tri]]))
+
+
+def build_template(name: str, skeleton: Skeleton, primitives, res: Resolution,
+                   reference: Template | None = None) -> Template:
+    """Mesh, weight and cache a template; cheap after the first call.
+
+    Weights are computed on this mesh if `reference` is None, else copied from it.
+    """
+    key = hashlib.sha256(repr((
+        TEMPLATE_VERSION, UNION_K, WEIGHT_FLOOR, res, primitives, skeleton.rest_joints.tolist(),
+        None if reference is None else reference.name,
+    )).encode()).hexdigest()[:16]
     if (name, key) in _MEMORY:
         return _MEMORY[(name, key)]
     path = cache_dir() / f"{name}-{key}.npz"
@@ -125,9 +187,13 @@ def build_template(name: str, skeleton: Skeleton, primitives, res: Resolution) -
             primitives, lo, hi, res.spacing, UNION_K, res.fold_wavelength, res.fold_amplitude
         )
         mesh = _mesh_exact(volume, origin, res.spacing, res.vertices)
+        mesh = _relax(mesh, primitives, res)
         vertices = np.asarray(mesh.vertices, dtype=np.float64)
         faces = np.asarray(mesh.faces, dtype=np.int64)
-        weights = skinning_weights(vertices, primitives, skeleton.num_joints, res.skin_tau)
+        if reference is None:
+            weights = skinning_weights(mesh, primitives, skeleton.num_joints, res.skin_tau, res.skin_smoothing)
+        else:
+            weights = transfer_weights(reference, vertices)
         _save_atomic(path, vertices=vertices, faces=faces, weights=weights)
     template = Template(name, vertices, faces, weights, skeleton)
     _MEMORY[(name, key)] = template

@@ -33,6 +33,22 @@ def _generate(args) -> int:
     return 0
 
 
+def _bench_data(args) -> int:
+    import time
+
+    from data_gen.dataset import TripletConfig, make_triplet
+
+    print("| driving | target | samples/s (T=3, in memory, 1 process) |\n|---|---|---|")
+    for drv, tgt in (("small", "small"), ("small", "smpl"), ("smpl", "smpl"), ("small", "detailed")):
+        config = TripletConfig(driving_resolution=drv, target_resolution=tgt)
+        make_triplet(config, 0)  # builds (or loads) the templates outside the timing
+        start = time.perf_counter()
+        for i in range(args.count):
+            make_triplet(config, i)
+        print(f"| {drv} | {tgt} | {args.count / (time.perf_counter() - start):.1f} |")
+    return 0
+
+
 def _demo(args) -> int:
     import numpy as np
 
@@ -77,6 +93,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--force", action="store_true", help="overwrite samples already in --out")
     g.set_defaults(func=_generate)
+
+    b = sub.add_parser("bench-data", help="measure triplet generation speed (samples per second)")
+    b.add_argument("--count", type=int, default=50)
+    b.set_defaults(func=_bench_data)
 
     d = sub.add_parser("demo", help="render sampled bodies doing several motions to a PNG")
     d.add_argument("--out", default="lart_mini_demo.png")
