@@ -1,4 +1,20 @@
-"""lart_mini: a small PyTorch re-interpretation of LART (NeurIPS 2023)."""
+"""lart_mini: a small PyTorch re-interpretation of LART (NeurIPS 2023) for 3D motion transfer.
 
+    model = lart_mini.load_pretrained()
+    out = lart_mini.transfer(model, driving (T, N1, 3), target (N2, 3))   # (T, N2, 3), metres
+
+A re-interpretation, not a reproduction: the official LART repository holds no code.
+"""
+from .checkpoint import CheckpointError, load_model, save_checkpoint
 from .config import LARTConfig
+from .evaluate import evaluate
+from .inference import denoise, interpolate, load_pretrained, transfer
+from .losses import edge_loss, latent_metric_loss, pmd, reconstruction_loss
 from .model import LART
+from .train import TrainConfig, train
+
+__all__ = [
+    "LART", "LARTConfig", "TrainConfig", "train", "evaluate", "transfer", "interpolate", "denoise",
+    "load_pretrained", "load_model", "save_checkpoint", "CheckpointError", "pmd", "reconstruction_loss",
+    "edge_loss", "latent_metric_loss",
+]

@@ -1,4 +1,4 @@
-"""The `lart-mini` command: generate data, demo (more subcommands join as they land).
+"""The `lart-mini` command: generate data, train, evaluate, demo.
 
 Errors a user can cause are printed as one line and exit with status 2, no traceback.
 """
@@ -30,6 +30,84 @@ def _generate(args) -> int:
         save_triplet(out / f"sample-{i:07d}.npz", make_triplet(config, i))
     (out / "config.json").write_text(json.dumps(asdict(config), indent=2))
     print(f"wrote {config.num_samples} {config.split} samples to {out}")
+    return 0
+
+
+def _resolve_config(name: str) -> Path:
+    """A run config by path, or by name from the package's configs/ folder."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    packaged = Path(__file__).parent / "configs" / f"{name}.json"
+    if packaged.is_file():
+        return packaged
+    raise FileNotFoundError(f"no run config {name!r} (neither a file nor one of lart_mini/configs/*.json)")
+
+
+def _train(args) -> int:
+    from dataclasses import replace
+
+    from .train import load_run_config, train
+
+    import torch
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    model_config, train_config = load_run_config(_resolve_config(args.config))
+    if args.steps is not None:
+        train_config = replace(train_config, steps=args.steps)
+    if args.device is not None:
+        train_config = replace(train_config, device=args.device)
+    ckpt = train(model_config, train_config, args.out, resume=args.resume, progress=not args.quiet)
+    print(f"wrote {ckpt}")
+    return 0
+
+
+def _evaluate(args) -> int:
+    import json
+
+    from .checkpoint import load_model
+    from .evaluate import evaluate
+    from .inference import PRETRAINED
+    from .train import pick_device
+
+    path = args.checkpoint or str(Path(__file__).parent / "checkpoints" / PRETRAINED)
+    model, payload = load_model(path, map_location=pick_device(args.device))
+    rows = [evaluate(model, split, samples=args.samples, resolution=args.resolution) for split in args.splits]
+    print(f"checkpoint {path} (step {payload['step']})")
+    print("| split | samples | PMD x 1e-4 | no-motion PMD x 1e-4 |\n|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['split']} | {r['samples']} | {r['pmd'] * 1e4:.3f} | {r['no_motion_pmd'] * 1e4:.3f} |")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"], "results": rows},
+                                              indent=2))
+    return 0
+
+
+def _release(args) -> int:
+    """Ship a finished run: weights-only checkpoint, its log and its evaluation, in the package."""
+    import json
+    import shutil
+
+    from .checkpoint import load_model, save_checkpoint
+    from .evaluate import evaluate
+
+    run = Path(args.run)
+    dest = Path(__file__).parent / "checkpoints"
+    out = dest / f"{args.name}.pt"
+    if out.exists() and not args.force:
+        raise FileExistsError(f"{out} exists; pass --force to replace it")
+    model, payload = load_model(run / "last.pt")
+    results = [evaluate(model, split, samples=args.samples) for split in ("seen", "unseen")]
+    metrics = {"elapsed_s": payload["metrics"].get("elapsed_s"), "train_config": payload.get("train_config"),
+               "results": results}
+    save_checkpoint(out, model, payload["step"], metrics)  # no optimiser state: a third of the size
+    shutil.copyfile(run / "log.jsonl", dest / f"{args.name}.log.jsonl")
+    (dest / f"{args.name}.eval.json").write_text(json.dumps(metrics, indent=2))
+    hours = (metrics["elapsed_s"] or 0) / 3600
+    print(f"released {out} (step {payload['step']}, {hours:.2f} h of training)")
+    for r in results:
+        print(f"  {r['split']}: PMD {r['pmd'] * 1e4:.3f} x 1e-4 (no motion {r['no_motion_pmd'] * 1e4:.3f})")
     return 0
 
 
@@ -93,6 +171,32 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--force", action="store_true", help="overwrite samples already in --out")
     g.set_defaults(func=_generate)
+
+    t = sub.add_parser("train", help="train a model from a run config (JSON)")
+    t.add_argument("--config", required=True, help="a JSON file, or a name from lart_mini/configs/")
+    t.add_argument("--out", required=True, help="run folder: last.pt and log.jsonl")
+    t.add_argument("--resume", action="store_true", help="continue the run in --out exactly")
+    t.add_argument("--steps", type=int, default=None, help="override the config's step count")
+    t.add_argument("--device", default=None, help="auto (default), cpu or cuda")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    t.set_defaults(func=_train)
+
+    e = sub.add_parser("evaluate", help="PMD x 1e-4 on the seen and unseen splits vs the no-motion baseline")
+    e.add_argument("--checkpoint", default=None, help="default: the shipped checkpoint")
+    e.add_argument("--splits", nargs="+", default=["seen", "unseen"], choices=["train", "seen", "unseen"])
+    e.add_argument("--samples", type=int, default=128)
+    e.add_argument("--resolution", default="small", choices=["small", "smpl", "detailed"])
+    e.add_argument("--device", default="auto")
+    e.add_argument("--json", default=None, help="also write the results to this JSON file")
+    e.set_defaults(func=_evaluate)
+
+    r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
+    r.add_argument("run", help="run folder holding last.pt and log.jsonl")
+    r.add_argument("name", help="file stem, e.g. lart_small")
+    r.add_argument("--samples", type=int, default=128)
+    r.add_argument("--force", action="store_true")
+    r.set_defaults(func=_release)
 
     b = sub.add_parser("bench-data", help="measure triplet generation speed (samples per second)")
     b.add_argument("--count", type=int, default=50)

@@ -46,6 +46,12 @@ class SPAdaINDecoder(nn.Module):
             for i, width in enumerate(widths)
         )
         self.head = nn.Linear(widths[-1], 3)
+        if output == "offset":
+            # Start near the no-motion answer (the target as it is), not at random offsets of
+            # tens of centimetres; small rather than zero so gradients reach every layer.
+            with torch.no_grad():
+                self.head.weight.mul_(0.01)
+                self.head.bias.zero_()
 
     def forward(self, z: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         """Decode every frame's latent onto the target.

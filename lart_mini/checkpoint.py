@@ -1,0 +1,79 @@
+"""Checkpoints: config, step, metrics and a format version inside; atomic writes; safe loads.
+
+A checkpoint is a plain dict of tensors and JSON-like values, loaded with
+`torch.load(weights_only=True)`, so opening a file never runs code from it.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import torch
+
+from .config import LARTConfig
+from .model import LART
+
+FORMAT_VERSION = 1
+_KIND = "lart_mini.checkpoint"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be used: truncated, foreign, or of another version."""
+
+
+def save_checkpoint(path: str | Path, model: LART, step: int = 0, metrics: dict | None = None,
+                    **extra) -> Path:
+    """Write model weights, config, step and metrics (plus `extra` state) atomically.
+
+    The file is written next to `path` under a temporary name, flushed, then renamed over
+    `path`: a crash mid-write leaves the previous checkpoint intact.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "kind": _KIND,
+        "format_version": FORMAT_VERSION,
+        "config": model.config.to_dict(),
+        "step": int(step),
+        "metrics": dict(metrics or {}),
+        "model": {k: v.detach().cpu() for k, v in model.state_dict().items()},
+        **extra,
+    }
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            torch.save(payload, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict:
+    """Load a checkpoint dict, with clear errors for missing, truncated or foreign files."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint not found: {path}")
+    try:
+        payload = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as err:  # torch raises several types for corrupt zips and pickles
+        raise CheckpointError(f"{path} is not a readable checkpoint (truncated or not a torch file): {err}") from None
+    if not isinstance(payload, dict) or payload.get("kind") != _KIND:
+        raise CheckpointError(f"{path} is a torch file but not a lart_mini checkpoint")
+    if payload.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(
+            f"{path} has checkpoint format {payload.get('format_version')}, this lart_mini reads {FORMAT_VERSION}"
+        )
+    return payload
+
+
+def load_model(path: str | Path, map_location: str | torch.device = "cpu") -> tuple[LART, dict]:
+    """Rebuild the model from a checkpoint's config and weights; returns (model in eval mode, payload)."""
+    payload = read_checkpoint(path, map_location)
+    model = LART(LARTConfig.from_dict(payload["config"]))
+    model.load_state_dict(payload["model"])
+    return model.to(map_location).eval(), payload

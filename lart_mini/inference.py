@@ -1,0 +1,124 @@
+"""Using a trained model: transfer any length, interpolate in latent space, denoise, load the shipped one.
+
+Dimensions: T frames, N1 driving vertices, N2 target vertices, C channels.
+"""
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import torch
+
+from .checkpoint import load_model
+from .model import LART
+
+#: The shipped checkpoint, inside the package.
+PRETRAINED = "lart_small.pt"
+
+
+def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") -> LART:
+    """The checkpoint shipped with the package (trained by a committed config), in eval mode."""
+    path = Path(str(resources.files("lart_mini") / "checkpoints" / name))
+    return load_model(path, map_location=device)[0]
+
+
+def _as_batch(x: torch.Tensor, dims: int, name: str) -> tuple[torch.Tensor, bool]:
+    x = torch.as_tensor(x, dtype=torch.float32)
+    if x.dim() == dims - 1:
+        return x[None], True
+    if x.dim() != dims:
+        raise ValueError(f"{name} must have {dims - 1} or {dims} dimensions, got shape {tuple(x.shape)}")
+    return x, False
+
+
+def _centre(x: torch.Tensor) -> torch.Tensor:
+    """Centre meshes (..., N, 3) on their bounding-box centres, as in training."""
+    return x - (x.amax(dim=-2, keepdim=True) + x.amin(dim=-2, keepdim=True)) / 2
+
+
+@torch.no_grad()
+def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
+             overlap: int = 1) -> torch.Tensor:
+    """Transfer a driving sequence of any length onto a target, window by window.
+
+    Windows of `window` frames step by `window - overlap`; where windows overlap the
+    outputs are blended with linearly rising / falling weights, so there is no seam.
+    Inputs are centred on their bounding-box centres (the training protocol).
+
+    Args:
+        driving: FloatTensor of shape (T, N1, 3) or (B, T, N1, 3), metres.
+        target: FloatTensor of shape (N2, 3) or (B, N2, 3), metres.
+
+    Returns:
+        FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), metres.
+    """
+    driving, single = _as_batch(driving, 4, "driving")
+    target, _ = _as_batch(target, 3, "target")
+    if not 0 <= overlap < window:
+        raise ValueError(f"overlap must be in [0, window), got overlap={overlap}, window={window}")
+    device = next(model.parameters()).device
+    driving, target = _centre(driving).to(device), _centre(target).to(device)
+    B, T = driving.shape[:2]
+    out = torch.zeros(B, T, target.shape[1], 3, device=device)
+    weight = torch.zeros(T, device=device)
+    hop = window - overlap
+    starts = list(range(0, max(T - window, 0) + 1, hop))
+    if starts[-1] + window < T:
+        starts.append(T - window)  # a last window flush with the end
+    for s in starts:
+        e = min(s + window, T)
+        pred = model(driving[:, s:e], target)                          # (B, e - s, N2, 3)
+        w = torch.ones(e - s, device=device)
+        if overlap:  # ramps over the overlapping frames, so weights sum to 1 there
+            ramp = torch.arange(1, overlap + 1, device=device, dtype=torch.float32) / (overlap + 1)
+            if s > 0:
+                w[:overlap] = ramp[: e - s]
+            if e < T:
+                w[-overlap:] = torch.minimum(w[-overlap:], ramp.flip(0))
+        out[:, s:e] += w[None, :, None, None] * pred
+        weight[s:e] += w
+    out = out / weight[None, :, None, None]
+    return out[0] if single else out
+
+
+@torch.no_grad()
+def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: torch.Tensor,
+                steps: int = 8) -> torch.Tensor:
+    """In-between frames by latent interpolation (paper sec. 3.3): decode (1 - a) Z^1 + a Z^T.
+
+    Args:
+        start, end: FloatTensor of shape (N1, 3), the first and last driving frames, metres.
+        target: FloatTensor of shape (N2, 3), metres.
+        steps: number of output frames, alpha = 0 ... 1 inclusive.
+
+    Returns:
+        FloatTensor of shape (steps, N2, 3), metres.
+    """
+    start, _ = _as_batch(start, 3, "start")
+    end, _ = _as_batch(end, 3, "end")
+    target, _ = _as_batch(target, 3, "target")
+    device = next(model.parameters()).device
+    driving = _centre(torch.stack([start, end], dim=1)).to(device)   # (1, 2, N1, 3)
+    target = _centre(target).to(device)
+    z = model.encode(driving, target)                                # (1, 2, N2, C)
+    alpha = torch.linspace(0, 1, steps, device=device)[:, None, None]
+    z_mix = (1 - alpha) * z[0, 0] + alpha * z[0, 1]                  # (steps, N2, C)
+    return model.decode(z_mix[None], target)[0]
+
+
+@torch.no_grad()
+def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3) -> torch.Tensor:
+    """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
+
+    The model only reads the driving meshes through order-invariant pooled and attended
+    features, so small per-vertex noise barely changes what it decodes onto the clean
+    `template` (paper sec. 4.5).
+
+    Args:
+        noisy: FloatTensor of shape (T, N1, 3), metres.
+        template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
+
+    Returns:
+        FloatTensor of shape (T, N2, 3), metres.
+    """
+    return transfer(model, noisy, template, window=window)

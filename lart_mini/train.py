@@ -1,0 +1,203 @@
+"""Training: Adam with step milestones and the paper's two phases (sec. 4.2), resumable exactly.
+
+Phase 1 trains on contiguous windows with the reconstruction and edge losses; phase 2 skips
+frames between the window's frames and adds the latent metric loss (eq. 3-4): decode
+(1 - alpha) Z^1 + alpha Z^T and ask its distances to match the interpolated ground truth's.
+
+Every step's batch is a pure function of (seed, step), and the only other randomness (alpha,
+the vertex subset) comes from a generator saved in the checkpoint, so a run stopped at any
+checkpoint and resumed ends with the same weights as one that never stopped (on the CPU).
+
+Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, C channels.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import torch
+
+from data_gen.dataset import TripletConfig, TripletDataset
+
+from .checkpoint import read_checkpoint, save_checkpoint
+from .config import LARTConfig
+from .losses import edge_loss, latent_metric_loss, reconstruction_loss
+from .model import LART
+
+
+@dataclass
+class TrainConfig:
+    """How to train (the model's own sizes live in LARTConfig).
+
+    Attributes:
+        steps: optimiser steps in all. batch_size: B.
+        lr: Adam's learning rate (the paper's 5e-5 is for 200 epochs; short CPU runs need more).
+        milestones: fractions of `steps` where the learning rate is multiplied by `gamma`.
+        phase2_start: fraction of `steps` after which phase 2 (metric loss, skipped frames) runs.
+        frames: T per window; 1 is the single-frame ablation (no metric loss then).
+        phase2_frame_step: frames skipped between window frames in phase 2 (30 fps).
+        resolution: template resolution for driving and target. target_rest_prob: see TripletConfig.
+        seed: data and initialisation seed.
+        log_every, checkpoint_every: in steps.
+        device: "auto" (CUDA when present), "cpu" or "cuda".
+    """
+
+    steps: int = 2000
+    batch_size: int = 4
+    lr: float = 5e-4
+    milestones: tuple[float, ...] = (0.6, 0.85)
+    gamma: float = 0.1
+    phase2_start: float = 0.5
+    frames: int = 3
+    phase2_frame_step: int = 4
+    resolution: str = "small"
+    target_rest_prob: float = 0.5
+    seed: int = 0
+    log_every: int = 10
+    checkpoint_every: int = 100
+    device: str = "auto"
+
+    def __post_init__(self):
+        self.milestones = tuple(float(m) for m in self.milestones)
+        if self.steps < 1 or self.batch_size < 1 or self.frames < 1:
+            raise ValueError(f"steps, batch_size and frames must be >= 1, got {self.steps}, "
+                             f"{self.batch_size}, {self.frames}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrainConfig":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ValueError(f"unknown train settings {sorted(unknown)}")
+        return cls(**d)
+
+
+def pick_device(name: str = "auto") -> torch.device:
+    """CUDA when asked for or, with "auto", when one is present; else the CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _datasets(tc: TrainConfig):
+    base = TripletConfig(split="train", frames=tc.frames, driving_resolution=tc.resolution,
+                         target_resolution=tc.resolution, target_rest_prob=tc.target_rest_prob, seed=tc.seed)
+    return TripletDataset(base), TripletDataset(replace(base, frame_step=tc.phase2_frame_step))
+
+
+def batch_for_step(dataset: TripletDataset, step: int, batch_size: int) -> dict:
+    """The batch of a step: samples step * B ... step * B + B - 1 (mod the split's length)."""
+    items = [dataset[(step * batch_size + b) % len(dataset)] for b in range(batch_size)]
+    return {k: torch.stack([it[k] for it in items]) for k in items[0]}
+
+
+def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Generator) -> dict:
+    """All loss terms for one batch; "total" is the weighted sum to minimise.
+
+    Args:
+        batch: driving (B, T, N1, 3), target (B, N2, 3), ground_truth (B, T, N2, 3),
+            target_faces (B, F, 3), on the model's device.
+        metric: add the latent metric loss (phase 2; needs T >= 2).
+    """
+    cfg = model.config
+    driving, target, gt = batch["driving"], batch["target"], batch["ground_truth"]
+    z = model.encode(driving, target)                               # (B, T, N2, C)
+    pred = model.decode(z, target)                                  # (B, T, N2, 3)
+    terms = {"rec": reconstruction_loss(pred, gt),
+             "edge": edge_loss(pred, target, batch["target_faces"])}
+    total = terms["rec"] + cfg.edge_weight * terms["edge"]
+    if metric and gt.shape[1] >= 2 and cfg.metric_weight > 0:
+        B, N2 = target.shape[:2]
+        alpha = torch.rand(B, generator=generator).to(target.device)
+        z_mix = (1 - alpha)[:, None, None] * z[:, 0] + alpha[:, None, None] * z[:, -1]   # (B, N2, C)
+        pred_mix = model.decode(z_mix[:, None], target)[:, 0]                             # (B, N2, 3)
+        idx = torch.randperm(N2, generator=generator)[: cfg.metric_vertices].to(target.device)
+        terms["metric"] = latent_metric_loss(pred_mix, gt[:, 0], gt[:, -1], alpha, idx)
+        total = total + cfg.metric_weight * terms["metric"]
+    terms["total"] = total
+    return terms
+
+
+def train(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
+          progress: bool = True) -> Path:
+    """Train and write `out`/last.pt (checkpoint) and `out`/log.jsonl (one line per log step).
+
+    With `resume`, continue from `out`/last.pt exactly where it stopped. Without it, an
+    existing run in `out` is refused rather than overwritten.
+    """
+    from tqdm import tqdm
+
+    out = Path(out)
+    ckpt_path, log_path = out / "last.pt", out / "log.jsonl"
+    if ckpt_path.exists() and not resume:
+        raise FileExistsError(f"{out} already holds a run; pass --resume to continue it, or pick a new --out")
+    device = pick_device(tc.device)
+    torch.manual_seed(tc.seed)
+    model = LART(model_config).to(device)
+    optim = torch.optim.Adam(model.parameters(), lr=tc.lr)
+    sched = torch.optim.lr_scheduler.MultiStepLR(
+        optim, milestones=[round(m * tc.steps) for m in tc.milestones], gamma=tc.gamma)
+    generator = torch.Generator().manual_seed(tc.seed + 1)
+    step, elapsed = 0, 0.0
+    if resume and ckpt_path.exists():
+        payload = read_checkpoint(ckpt_path, map_location=device)
+        if payload["config"] != model_config.to_dict() or payload["train_config"] != _jsonable(tc):
+            raise ValueError(f"{ckpt_path} was trained with other settings; resume with the same config")
+        model.load_state_dict(payload["model"])
+        optim.load_state_dict(payload["optimizer"])
+        sched.load_state_dict(payload["scheduler"])
+        generator.set_state(payload["generator"])
+        step, elapsed = payload["step"], payload["metrics"].get("elapsed_s", 0.0)
+        _truncate_log(log_path, step)
+    out.mkdir(parents=True, exist_ok=True)
+    phase1, phase2 = _datasets(tc)
+    phase2_from = round(tc.phase2_start * tc.steps)
+    bar = tqdm(total=tc.steps, initial=step, desc="train", unit="step", disable=not progress)
+    model.train()
+    while step < tc.steps:
+        t0 = time.perf_counter()
+        in_phase2 = step >= phase2_from and tc.frames >= 2
+        batch = batch_for_step(phase2 if in_phase2 else phase1, step, tc.batch_size)
+        batch = {k: v.to(device) for k, v in batch.items()}
+        terms = training_loss(model, batch, metric=in_phase2, generator=generator)
+        optim.zero_grad(set_to_none=True)
+        terms["total"].backward()
+        optim.step()
+        sched.step()
+        step += 1
+        elapsed += time.perf_counter() - t0
+        bar.update(1)
+        if step % tc.log_every == 0 or step == tc.steps:
+            row = {"step": step, "phase": 2 if in_phase2 else 1, "lr": optim.param_groups[0]["lr"],
+                   "elapsed_s": round(elapsed, 2), **{k: v.item() for k, v in terms.items()}}
+            with open(log_path, "a") as fh:
+                fh.write(json.dumps(row) + "\n")
+            bar.set_postfix(rec=f"{row['rec']:.2e}")
+        if step % tc.checkpoint_every == 0 or step == tc.steps:
+            save_checkpoint(ckpt_path, model, step, {"elapsed_s": elapsed},
+                            train_config=_jsonable(tc), optimizer=optim.state_dict(),
+                            scheduler=sched.state_dict(), generator=generator.get_state())
+    bar.close()
+    return ckpt_path
+
+
+def _jsonable(tc: TrainConfig) -> dict:
+    return json.loads(json.dumps(asdict(tc)))
+
+
+def _truncate_log(log_path: Path, step: int) -> None:
+    """Drop log lines written after the checkpoint being resumed, so the log has no repeats."""
+    if not log_path.exists():
+        return
+    keep = [line for line in log_path.read_text().splitlines() if line and json.loads(line)["step"] <= step]
+    log_path.write_text("".join(line + "\n" for line in keep))
+
+
+def load_run_config(path: str | Path) -> tuple[LARTConfig, TrainConfig]:
+    """Read a run config JSON: {"model": {LARTConfig fields}, "train": {TrainConfig fields}}."""
+    data = json.loads(Path(path).read_text())
+    unknown = set(data) - {"model", "train", "comment"}
+    if unknown:
+        raise ValueError(f"{path}: unknown sections {sorted(unknown)}; expected model, train")
+    return LARTConfig.from_dict(data.get("model", {})), TrainConfig.from_dict(data.get("train", {}))

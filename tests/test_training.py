@@ -1,0 +1,193 @@
+"""Training, checkpoints, evaluation and inference: round trips, exact resume, sliding windows."""
+import json
+
+import pytest
+import torch
+
+from lart_mini import LART, LARTConfig
+from lart_mini.checkpoint import CheckpointError, load_model, read_checkpoint, save_checkpoint
+from lart_mini.cli import main as cli
+from lart_mini.evaluate import evaluate
+from lart_mini.inference import interpolate, transfer
+from lart_mini.losses import pmd
+from lart_mini.train import TrainConfig, batch_for_step, load_run_config, pick_device, train, _datasets
+
+TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+
+
+def _tiny_model(**kw):
+    torch.manual_seed(0)
+    model = LART(LARTConfig(**{**TINY, **kw}))
+    with torch.no_grad():  # gamma = 0 at init would hide the attention path
+        model.attention.gamma.fill_(0.5)
+    return model.eval()
+
+
+def _tiny_train_config(**kw):
+    return TrainConfig(**{"steps": 6, "batch_size": 1, "log_every": 1, "checkpoint_every": 3,
+                          "phase2_start": 0.5, "device": "cpu", **kw})
+
+
+def test_checkpoint_round_trip(tmp_path):
+    model = _tiny_model()
+    path = save_checkpoint(tmp_path / "m.pt", model, step=7, metrics={"pmd": 1.5})
+    back, payload = load_model(path)
+    assert payload["step"] == 7 and payload["metrics"] == {"pmd": 1.5}
+    assert back.config == model.config
+    driving, target = torch.randn(1, 3, 20, 3), torch.randn(1, 25, 3)
+    torch.testing.assert_close(back(driving, target), model(driving, target), rtol=0, atol=0)
+
+
+def test_checkpoint_write_is_atomic(tmp_path, monkeypatch):
+    model = _tiny_model()
+    path = save_checkpoint(tmp_path / "m.pt", model, step=1)
+    before = path.read_bytes()
+
+    def broken_save(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(torch, "save", broken_save)
+    with pytest.raises(OSError, match="disk full"):
+        save_checkpoint(path, model, step=2)
+    assert path.read_bytes() == before  # the old checkpoint survives
+    assert list(tmp_path.iterdir()) == [path]  # and no temporary file is left behind
+
+
+def test_bad_checkpoints_give_clear_errors(tmp_path):
+    model = _tiny_model()
+    good = save_checkpoint(tmp_path / "m.pt", model)
+    truncated = tmp_path / "t.pt"
+    truncated.write_bytes(good.read_bytes()[: len(good.read_bytes()) // 2])
+    with pytest.raises(CheckpointError, match="not a readable checkpoint"):
+        read_checkpoint(truncated)
+    foreign = tmp_path / "f.pt"
+    torch.save({"weights": torch.zeros(3)}, foreign)
+    with pytest.raises(CheckpointError, match="not a lart_mini checkpoint"):
+        read_checkpoint(foreign)
+    with pytest.raises(FileNotFoundError):
+        read_checkpoint(tmp_path / "missing.pt")
+    payload = torch.load(good, weights_only=True)
+    payload["format_version"] = 99
+    torch.save(payload, tmp_path / "v.pt")
+    with pytest.raises(CheckpointError, match="format 99"):
+        read_checkpoint(tmp_path / "v.pt")
+
+
+def test_batches_depend_only_on_the_step():
+    phase1, _ = _datasets(_tiny_train_config())
+    a, b = batch_for_step(phase1, 4, 2), batch_for_step(phase1, 4, 2)
+    torch.testing.assert_close(a["ground_truth"], b["ground_truth"], rtol=0, atol=0)
+    c = batch_for_step(phase1, 5, 2)
+    assert not torch.equal(a["ground_truth"], c["ground_truth"])
+
+
+def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path):
+    mc, tc = LARTConfig(**TINY), _tiny_train_config()
+    straight = train(mc, tc, tmp_path / "a", progress=False)
+    assert read_checkpoint(straight)["step"] == 6
+    # the same run, killed right after its step-3 checkpoint, then resumed
+    mid = tmp_path / "b"
+    _train_until(mc, tc, mid, stop_after=3)
+    resumed = train(mc, tc, mid, resume=True, progress=False)
+    a, b = read_checkpoint(straight)["model"], read_checkpoint(resumed)["model"]
+    assert a.keys() == b.keys()
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0, msg=k)
+    steps = [json.loads(line)["step"] for line in (mid / "log.jsonl").read_text().splitlines()]
+    assert steps == [1, 2, 3, 4, 5, 6]  # the log has no gaps and no repeats
+    assert "metric" in (mid / "log.jsonl").read_text()  # phase 2 ran
+
+
+def _train_until(mc, tc, out, stop_after):
+    """Run `train` and kill it (an exception) right after the checkpoint at `stop_after`."""
+    import lart_mini.train as train_module
+
+    real_save = train_module.save_checkpoint
+
+    def save_then_die(path, model, step, *args, **kwargs):
+        real_save(path, model, step, *args, **kwargs)
+        if step == stop_after:
+            raise KeyboardInterrupt("stopped")
+
+    train_module.save_checkpoint = save_then_die
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            train(mc, tc, out, progress=False)
+    finally:
+        train_module.save_checkpoint = real_save
+    # a partly written log past the checkpoint must not survive the resume
+    with open(out / "log.jsonl", "a") as fh:
+        fh.write(json.dumps({"step": 4, "rec": 0.0}) + "\n")
+
+
+def test_existing_run_is_not_overwritten_and_settings_must_match(tmp_path):
+    mc, tc = LARTConfig(**TINY), _tiny_train_config(steps=2, checkpoint_every=1)
+    train(mc, tc, tmp_path, progress=False)
+    with pytest.raises(FileExistsError, match="--resume"):
+        train(mc, tc, tmp_path, progress=False)
+    with pytest.raises(ValueError, match="other settings"):
+        train(mc, _tiny_train_config(steps=2, checkpoint_every=1, lr=1.0), tmp_path, resume=True, progress=False)
+
+
+def test_sliding_window_transfer_equals_one_forward_pass_when_it_fits():
+    model = _tiny_model()
+    driving, target = torch.randn(3, 20, 3), torch.randn(25, 3)
+    centre = lambda x: x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2  # noqa: E731
+    expected = model(centre(driving)[None], centre(target)[None])[0]
+    torch.testing.assert_close(transfer(model, driving, target, window=3), expected)
+
+
+def test_sliding_window_transfer_covers_long_sequences_and_blends_overlaps():
+    model = _tiny_model()
+    driving, target = torch.randn(10, 20, 3), torch.randn(25, 3)
+    out = transfer(model, driving, target, window=3, overlap=1)
+    assert out.shape == (10, 25, 3) and torch.isfinite(out).all()
+    # with no overlap, each frame is exactly one window's output
+    plain = transfer(model, driving, target, window=5, overlap=0)
+    centre = lambda x: x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2  # noqa: E731
+    torch.testing.assert_close(plain[5:], model(centre(driving)[None, 5:], centre(target)[None])[0])
+    with pytest.raises(ValueError, match="overlap"):
+        transfer(model, driving, target, window=3, overlap=3)
+
+
+def test_interpolation_end_points_are_the_decoded_frames():
+    model = _tiny_model()
+    start, end, target = torch.randn(20, 3), torch.randn(20, 3), torch.randn(25, 3)
+    frames = interpolate(model, start, end, target, steps=5)
+    assert frames.shape == (5, 25, 3)
+    centre = lambda x: x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2  # noqa: E731
+    both = model(centre(torch.stack([start, end]))[None], centre(target)[None])[0]
+    torch.testing.assert_close(frames[0], both[0])
+    torch.testing.assert_close(frames[-1], both[1])
+
+
+def test_evaluate_reports_the_no_motion_baseline():
+    out = evaluate(None, "seen", samples=3, batch_size=2)
+    from data_gen import TripletConfig, make_triplet
+
+    by_hand = [pmd(torch.tensor(t.target)[None].expand(3, -1, -1), torch.tensor(t.ground_truth))
+               for t in (make_triplet(TripletConfig(split="seen", length=3), i) for i in range(3))]
+    assert abs(out["no_motion_pmd"] - float(torch.stack(by_hand).mean())) < 1e-9
+    scored = evaluate(_tiny_model(), "unseen", samples=2)
+    assert scored["pmd"] > 0 and "no_motion_pmd" in scored
+
+
+def test_run_configs_load_and_cli_evaluates_a_checkpoint(tmp_path, capsys):
+    for name in ("lart_small", "npt_small"):
+        from pathlib import Path
+
+        import lart_mini
+
+        mc, tc = load_run_config(Path(lart_mini.__file__).parent / "configs" / f"{name}.json")
+        assert tc.steps > 0
+    assert not mc.use_attention and mc.metric_weight == 0  # the baseline is the NPT-style model
+    path = save_checkpoint(tmp_path / "m.pt", _tiny_model())
+    assert cli(["evaluate", "--checkpoint", str(path), "--samples", "2", "--json", str(tmp_path / "r.json")]) == 0
+    assert "| seen | 2 |" in capsys.readouterr().out
+    assert json.loads((tmp_path / "r.json").read_text())["results"][1]["split"] == "unseen"
+    assert cli(["evaluate", "--checkpoint", str(tmp_path / "nope.pt")]) == 2
+
+
+def test_device_is_chosen_automatically():
+    assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+    assert pick_device("cpu").type == "cpu"
