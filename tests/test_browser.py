@@ -1,0 +1,208 @@
+"""The widget notebooks in a real browser: JupyterLab on localhost, Debian's Chromium, Playwright.
+
+For each notebook that shows a sequence player: run all cells in JupyterLab, then check
+that no widget model failed to load, that the 3-D canvas shows a mesh, and that moving the
+frame slider changes the rendered frame. WebGL runs on SwiftShader (no GPU); the renderer
+string is asserted so a Chromium without that fallback fails loudly.
+
+Skipped where Chromium or Playwright is missing, unless LART_REQUIRE_BROWSER=1 (CI sets it),
+which turns the skip into a failure. Screenshots go to screenshots/ (git-ignored).
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = "/usr/bin/chromium"
+SHOTS = ROOT / "screenshots"
+FLAGS = ["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+         "--ignore-gpu-blocklist", "--disable-background-networking", "--disable-component-update",
+         "--disable-sync", "--no-first-run", "--disable-quic"]
+
+
+def _widget_notebooks():
+    found = []
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        cells = json.loads(nb.read_text())["cells"]
+        if any("sequence_player" in "".join(c["source"]) for c in cells if c["cell_type"] == "code"):
+            found.append(nb)
+    return found
+
+
+def _require_browser():
+    missing = []
+    if not Path(CHROMIUM).exists():
+        missing.append(f"Chromium at {CHROMIUM} (apt-get install chromium)")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        missing.append("Playwright for Python (pip install playwright)")
+    if missing:
+        msg = "browser test needs " + " and ".join(missing)
+        if os.environ.get("LART_REQUIRE_BROWSER") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextlib.contextmanager
+def _jupyterlab(root: Path, disabled_plugins=()):
+    """A JupyterLab server on localhost over a COPY of the notebooks (autosave never touches ours)."""
+    work = root / "notebooks"
+    shutil.copytree(ROOT / "notebooks", work)
+    config = root / "config"
+    (config / "labconfig").mkdir(parents=True)
+    # The news toast would cover cells; disable it (WIDGETS.md).
+    plugins = ["@jupyterlab/apputils-extension:announcements", *disabled_plugins]
+    (config / "labconfig" / "page_config.json").write_text(json.dumps({"disabledExtensions": {p: True for p in plugins}}))
+    port, token = _free_port(), "lart-mini-test"
+    env = {**os.environ, "JUPYTER_CONFIG_DIR": str(config)}
+    log = open(root / "lab.log", "w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", f"--port={port}",
+         "--ServerApp.port_retries=0", f"--IdentityProvider.token={token}", "--ServerApp.ip=127.0.0.1",
+         f"--ServerApp.root_dir={work}", f"--LabApp.workspaces_dir={root / 'workspaces'}",
+         "--LabApp.expose_app_in_browser=True"],
+        cwd=work, env=env, stdout=subprocess.DEVNULL, stderr=log)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(120):
+            try:
+                urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2)
+                break
+            except OSError:
+                time.sleep(0.5)
+        else:
+            raise RuntimeError("JupyterLab did not start: " + (root / "lab.log").read_text()[-2000:])
+        yield base, token
+    finally:
+        try:  # stops the server and its kernels
+            req = urllib.request.Request(f"{base}/api/shutdown?token={token}", method="POST")
+            urllib.request.urlopen(req, timeout=5)
+            proc.wait(timeout=20)
+        except Exception:
+            proc.kill()
+        log.close()
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    _require_browser()
+    with _jupyterlab(tmp_path_factory.mktemp("lab")) as server:
+        yield server
+
+
+@pytest.fixture(scope="module")
+def browser():
+    _require_browser()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS, headless=True)
+        yield b
+        b.close()
+
+
+def _wait(page, js: str, timeout_s: float, what: str):
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        if page.evaluate(js):
+            return
+        time.sleep(0.5)
+    raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+
+
+KERNEL_IDLE = """() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+  const k = w && w.sessionContext && w.sessionContext.session && w.sessionContext.session.kernel;
+  return !!k && k.connectionStatus === 'connected' && k.status === 'idle'; }"""
+ALL_RAN = """() => { const w = window.jupyterapp.shell.currentWidget;
+  const cells = w.content.widgets.filter(c => c.model.type === 'code' && c.model.sharedModel.source.trim());
+  const k = w.sessionContext.session.kernel;
+  return k.status === 'idle' && cells.every(c => c.model.executionCount !== null); }"""
+# The first box that holds both a 3-D canvas and a slider: a sequence player.
+PLAYER = """() => { for (const box of document.querySelectorAll('.widget-vbox')) {
+    if (box.querySelector('canvas') && box.querySelector('.widget-slider .noUi-handle')) {
+      box.setAttribute('data-test', 'player'); return true; }
+  } return false; }"""
+
+
+def _canvas_png(page) -> np.ndarray:
+    from PIL import Image
+
+    png = page.locator("[data-test=player] canvas").first.screenshot()
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(np.int16)
+
+
+def _open_and_run(browser, base, token, notebook):
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    console = []
+    page.on("console", lambda m: console.append(f"{m.type}: {m.text}"))
+    page.goto(f"{base}/lab/tree/{notebook.name}?token={token}")
+    renderer = page.evaluate("""() => { const gl = document.createElement('canvas').getContext('webgl2');
+        const ext = gl && gl.getExtension('WEBGL_debug_renderer_info');
+        return ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : String(gl); }""")
+    assert "SwiftShader" in renderer, f"WebGL is not on SwiftShader here: {renderer}"
+    _wait(page, KERNEL_IDLE, 120, "a connected, idle kernel")
+    page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
+    _wait(page, ALL_RAN, 240, "every cell to run")
+    return page, console
+
+
+@pytest.mark.parametrize("notebook", _widget_notebooks(), ids=lambda p: p.stem)
+def test_widget_notebook_renders_and_responds(lab, browser, notebook):
+    base, token = lab
+    SHOTS.mkdir(exist_ok=True)
+    page, console = _open_and_run(browser, base, token, notebook)
+    _wait(page, PLAYER, 30, "the sequence player with its canvas")
+    page.locator("[data-test=player]").scroll_into_view_if_needed()
+    time.sleep(2.0)  # let the renderer draw its first frame
+    errors = page.locator(".jupyter-widgets-error-widget").count()
+    assert errors == 0, f"{errors} widgets failed to load; console: {console[-10:]}"
+    bad = [m for m in console if "Failed to load model class" in m or "Error setting state" in m]
+    assert not bad, bad
+    before = _canvas_png(page)
+    page.screenshot(path=str(SHOTS / f"{notebook.stem}-before.png"))
+    background = np.array([0xF4, 0xF4, 0xF4])
+    drawn = (np.abs(before - background).sum(axis=2) > 30).mean()
+    assert drawn > 0.02, f"the 3-D canvas is (nearly) empty: {drawn:.3%} of pixels drawn"
+    handle = page.locator("[data-test=player] .widget-slider .noUi-handle").first
+    handle.focus()
+    for _ in range(6):  # step the frame slider forward
+        handle.press("ArrowRight")
+    time.sleep(2.0)
+    after = _canvas_png(page)
+    page.screenshot(path=str(SHOTS / f"{notebook.stem}-after.png"))
+    changed = (np.abs(after - before).sum(axis=2) > 30).mean()
+    assert changed > 0.002, f"moving the slider did not change the rendered frame ({changed:.3%} of pixels)"
+    page.close()
+
+
+def test_a_missing_threejs_front_end_is_detected(browser, tmp_path):
+    # The check above must be able to fail: with pythreejs' front end disabled, the same
+    # notebook shows widget errors instead of a canvas.
+    notebooks = _widget_notebooks()
+    if not notebooks:
+        pytest.skip("no widget notebook yet")
+    with _jupyterlab(tmp_path, disabled_plugins=["jupyter.extensions.jupyter-threejs"]) as (base, token):
+        page, _ = _open_and_run(browser, base, token, notebooks[0])
+        _wait(page, "() => document.querySelectorAll('.jupyter-widgets-error-widget').length > 0", 30,
+              "the error widget of the disabled front end")
+        page.close()
