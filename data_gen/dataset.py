@@ -17,8 +17,6 @@ Dimensions: T frames, N1 driving vertices, N2 target vertices, F faces.
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -26,6 +24,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from .atomic import atomic_open
 from .humanoid import humanoid
 from .motions import SEEN_FAMILIES, UNSEEN_FAMILIES, frame_times, sample_motion
 from .pose import pose
@@ -172,18 +171,10 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
 
 def save_triplet(path: Path, triplet: Triplet) -> None:
     """Write a triplet as .npz atomically (temporary file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {k: v for k, v in asdict(triplet).items() if k != "info"}
     arrays["info"] = np.array(repr(triplet.info))
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path) as fh:
+        np.savez_compressed(fh, **arrays)
 
 
 def load_triplet(path: Path) -> Triplet:

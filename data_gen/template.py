@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import numpy as np
 import trimesh
 from skimage.measure import marching_cubes
 
+from .atomic import atomic_open
 from .sdf import owner_softmax, primitive_distances, project_to_surface, smooth_union_grid
 from .skeleton import Skeleton
 
@@ -204,13 +204,5 @@ _MEMORY: dict = {}
 
 
 def _save_atomic(path: Path, **arrays) -> None:
-    """Write an npz next to its destination, then rename, so a crash never leaves half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path) as fh:
+        np.savez(fh, **arrays)

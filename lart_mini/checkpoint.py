@@ -5,11 +5,11 @@ A checkpoint is a plain dict of tensors and JSON-like values, loaded with
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import torch
+
+from data_gen.atomic import atomic_open
 
 from .config import LARTConfig
 from .model import LART
@@ -30,7 +30,6 @@ def save_checkpoint(path: str | Path, model: LART, step: int = 0, metrics: dict 
     `path`: a crash mid-write leaves the previous checkpoint intact.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {
         "kind": _KIND,
         "format_version": FORMAT_VERSION,
@@ -40,17 +39,8 @@ def save_checkpoint(path: str | Path, model: LART, step: int = 0, metrics: dict 
         "model": {k: v.detach().cpu() for k, v in model.state_dict().items()},
         **extra,
     }
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            torch.save(payload, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; a shipped checkpoint must be readable by all
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path) as fh:
+        torch.save(payload, fh)
     return path
 
 
