@@ -73,8 +73,13 @@ def _jupyterlab(root: Path, disabled_plugins=()):
     # The news toast would cover cells; disable it (WIDGETS.md).
     plugins = ["@jupyterlab/apputils-extension:announcements", *disabled_plugins]
     (config / "labconfig" / "page_config.json").write_text(json.dumps({"disabledExtensions": {p: True for p in plugins}}))
+    # JupyterLab 4 virtualises long notebooks (cells off screen are not laid out), which
+    # hides a player further down from the test: render every cell.
+    settings = root / "settings" / "@jupyterlab" / "notebook-extension"
+    settings.mkdir(parents=True)
+    (settings / "tracker.jupyterlab-settings").write_text(json.dumps({"windowingMode": "none"}))
     port, token = _free_port(), "lart-mini-test"
-    env = {**os.environ, "JUPYTER_CONFIG_DIR": str(config)}
+    env = {**os.environ, "JUPYTER_CONFIG_DIR": str(config), "JUPYTERLAB_SETTINGS_DIR": str(root / "settings")}
     log = open(root / "lab.log", "w")
     proc = subprocess.Popen(
         [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", f"--port={port}",
@@ -137,11 +142,17 @@ ALL_RAN = """() => { const w = window.jupyterapp.shell.currentWidget;
   const cells = w.content.widgets.filter(c => c.model.type === 'code' && c.model.sharedModel.source.trim());
   const k = w.sessionContext.session.kernel;
   return k.status === 'idle' && cells.every(c => c.model.executionCount !== null); }"""
-# The first box that holds both a 3-D canvas and a slider: a sequence player.
-PLAYER = """() => { for (const box of document.querySelectorAll('.widget-vbox')) {
+# The first box that holds both a 3-D canvas and a slider: a sequence player. Look only in
+# the notebook being tested: JupyterLab restores earlier tabs, hidden but still in the DOM.
+PLAYER = """() => { const nb = window.jupyterapp.shell.currentWidget.node;
+  for (const box of nb.querySelectorAll('.widget-vbox')) {
     if (box.querySelector('canvas') && box.querySelector('.widget-slider .noUi-handle')) {
       box.setAttribute('data-test', 'player'); return true; }
   } return false; }"""
+
+
+ERRORS = """() => window.jupyterapp.shell.currentWidget.node
+  .querySelectorAll('.jupyter-widgets-error-widget').length"""
 
 
 def _canvas_png(page) -> np.ndarray:
@@ -155,7 +166,8 @@ def _open_and_run(browser, base, token, notebook):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     console = []
     page.on("console", lambda m: console.append(f"{m.type}: {m.text}"))
-    page.goto(f"{base}/lab/tree/{notebook.name}?token={token}")
+    # A workspace of its own, reset: JupyterLab would otherwise reopen the previous test's tab.
+    page.goto(f"{base}/lab/workspaces/test-{notebook.stem}-{time.time_ns()}/tree/{notebook.name}?token={token}&reset")
     renderer = page.evaluate("""() => { const gl = document.createElement('canvas').getContext('webgl2');
         const ext = gl && gl.getExtension('WEBGL_debug_renderer_info');
         return ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : String(gl); }""")
@@ -171,10 +183,10 @@ def test_widget_notebook_renders_and_responds(lab, browser, notebook):
     base, token = lab
     SHOTS.mkdir(exist_ok=True)
     page, console = _open_and_run(browser, base, token, notebook)
-    _wait(page, PLAYER, 30, "the sequence player with its canvas")
+    _wait(page, PLAYER, 120, "the sequence player with its canvas")  # big meshes take a while to arrive
     page.locator("[data-test=player]").scroll_into_view_if_needed()
     time.sleep(2.0)  # let the renderer draw its first frame
-    errors = page.locator(".jupyter-widgets-error-widget").count()
+    errors = page.evaluate(ERRORS)
     assert errors == 0, f"{errors} widgets failed to load; console: {console[-10:]}"
     bad = [m for m in console if "Failed to load model class" in m or "Error setting state" in m]
     assert not bad, bad
@@ -203,6 +215,5 @@ def test_a_missing_threejs_front_end_is_detected(browser, tmp_path):
         pytest.skip("no widget notebook yet")
     with _jupyterlab(tmp_path, disabled_plugins=["jupyter.extensions.jupyter-threejs"]) as (base, token):
         page, _ = _open_and_run(browser, base, token, notebooks[0])
-        _wait(page, "() => document.querySelectorAll('.jupyter-widgets-error-widget').length > 0", 30,
-              "the error widget of the disabled front end")
+        _wait(page, f"() => ({ERRORS}) () > 0", 30, "the error widget of the disabled front end")
         page.close()

@@ -100,7 +100,11 @@ def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path):
 
 def _train_until(mc, tc, out, stop_after):
     """Run `train` and kill it (an exception) right after the checkpoint at `stop_after`."""
-    import lart_mini.train as train_module
+    import importlib
+
+    # importlib, not `import lart_mini.train`: the package exports the function train,
+    # which shadows the module's name as an attribute.
+    train_module = importlib.import_module("lart_mini.train")
 
     real_save = train_module.save_checkpoint
 
