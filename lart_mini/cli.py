@@ -68,10 +68,10 @@ def _evaluate(args) -> int:
 
     from .checkpoint import load_model
     from .evaluate import evaluate
-    from .inference import PRETRAINED
+    from .inference import CHECKPOINTS, PRETRAINED
     from .train import pick_device
 
-    path = args.checkpoint or str(Path(__file__).parent / "checkpoints" / PRETRAINED)
+    path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
     rows = [evaluate(model, split, samples=args.samples, resolution=args.resolution) for split in args.splits]
     print(f"checkpoint {path} (step {payload['step']})")
@@ -91,9 +91,10 @@ def _release(args) -> int:
 
     from .checkpoint import load_model, save_checkpoint
     from .evaluate import evaluate
+    from .inference import CHECKPOINTS
 
     run = Path(args.run)
-    dest = Path(__file__).parent / "checkpoints"
+    dest = CHECKPOINTS
     out = dest / f"{args.name}.pt"
     if out.exists() and not args.force:
         raise FileExistsError(f"{out} exists; pass --force to replace it")

@@ -10,16 +10,17 @@ from pathlib import Path
 import torch
 
 from .checkpoint import load_model
+from .losses import centre
 from .model import LART
 
-#: The shipped checkpoint, inside the package.
+#: The shipped checkpoints, their logs and evaluations, inside the package.
+CHECKPOINTS = Path(str(resources.files("lart_mini") / "checkpoints"))
 PRETRAINED = "lart_small.pt"
 
 
 def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") -> LART:
     """The checkpoint shipped with the package (trained by a committed config), in eval mode."""
-    path = Path(str(resources.files("lart_mini") / "checkpoints" / name))
-    return load_model(path, map_location=device)[0]
+    return load_model(CHECKPOINTS / name, map_location=device)[0]
 
 
 def _as_batch(x: torch.Tensor, dims: int, name: str) -> tuple[torch.Tensor, bool]:
@@ -29,11 +30,6 @@ def _as_batch(x: torch.Tensor, dims: int, name: str) -> tuple[torch.Tensor, bool
     if x.dim() != dims:
         raise ValueError(f"{name} must have {dims - 1} or {dims} dimensions, got shape {tuple(x.shape)}")
     return x, False
-
-
-def _centre(x: torch.Tensor) -> torch.Tensor:
-    """Centre meshes (..., N, 3) on their bounding-box centres, as in training."""
-    return x - (x.amax(dim=-2, keepdim=True) + x.amin(dim=-2, keepdim=True)) / 2
 
 
 @torch.no_grad()
@@ -57,7 +53,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     if not 0 <= overlap < window:
         raise ValueError(f"overlap must be in [0, window), got overlap={overlap}, window={window}")
     device = next(model.parameters()).device
-    driving, target = _centre(driving).to(device), _centre(target).to(device)
+    driving, target = centre(driving).to(device), centre(target).to(device)
     B, T = driving.shape[:2]
     out = torch.zeros(B, T, target.shape[1], 3, device=device)
     weight = torch.zeros(T, device=device)
@@ -98,8 +94,8 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
     end, _ = _as_batch(end, 3, "end")
     target, _ = _as_batch(target, 3, "target")
     device = next(model.parameters()).device
-    driving = _centre(torch.stack([start, end], dim=1)).to(device)   # (1, 2, N1, 3)
-    target = _centre(target).to(device)
+    driving = centre(torch.stack([start, end], dim=1)).to(device)   # (1, 2, N1, 3)
+    target = centre(target).to(device)
     z = model.encode(driving, target)                                # (1, 2, N2, C)
     alpha = torch.linspace(0, 1, steps, device=device)[:, None, None]
     z_mix = (1 - alpha) * z[0, 0] + alpha * z[0, 1]                  # (steps, N2, C)

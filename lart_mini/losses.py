@@ -138,6 +138,11 @@ def latent_metric_loss(pred_interp: torch.Tensor, gt_start: torch.Tensor, gt_end
     return rel[:, off_diagonal].mean()
 
 
+def centre(x: torch.Tensor) -> torch.Tensor:
+    """Centre meshes (..., N, 3) on their own bounding-box centres (NPT's protocol)."""
+    return x - (x.amin(dim=-2, keepdim=True) + x.amax(dim=-2, keepdim=True)) / 2  # (..., N, 3)
+
+
 def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.Tensor:
     """Point-wise mesh distance, NPT's evaluation protocol (an MSE in m^2).
 
@@ -160,9 +165,5 @@ def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.
     if reduction not in ("mean", "none"):
         raise ValueError(f"reduction must be 'mean' or 'none', got {reduction!r}")
 
-    def centred(x: torch.Tensor) -> torch.Tensor:
-        centre = (x.amin(dim=-2, keepdim=True) + x.amax(dim=-2, keepdim=True)) / 2  # (..., 1, 3)
-        return x - centre
-
-    per_mesh = (centred(pred) - centred(gt)).square().mean(dim=(-2, -1))  # (...)
+    per_mesh = (centre(pred) - centre(gt)).square().mean(dim=(-2, -1))  # (...)
     return per_mesh.mean() if reduction == "mean" else per_mesh

@@ -23,6 +23,11 @@ def _tiny_model(**kw):
     return model.eval()
 
 
+def _centre(x):
+    """An independent reference for the centring that transfer and interpolate apply."""
+    return x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2
+
+
 def _tiny_train_config(**kw):
     return TrainConfig(**{"steps": 6, "batch_size": 1, "log_every": 1, "checkpoint_every": 3,
                           "phase2_start": 0.5, "device": "cpu", **kw})
@@ -136,8 +141,7 @@ def test_existing_run_is_not_overwritten_and_settings_must_match(tmp_path):
 def test_sliding_window_transfer_equals_one_forward_pass_when_it_fits():
     model = _tiny_model()
     driving, target = torch.randn(3, 20, 3), torch.randn(25, 3)
-    centre = lambda x: x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2  # noqa: E731
-    expected = model(centre(driving)[None], centre(target)[None])[0]
+    expected = model(_centre(driving)[None], _centre(target)[None])[0]
     torch.testing.assert_close(transfer(model, driving, target, window=3), expected)
 
 
@@ -148,8 +152,7 @@ def test_sliding_window_transfer_covers_long_sequences_and_blends_overlaps():
     assert out.shape == (10, 25, 3) and torch.isfinite(out).all()
     # with no overlap, each frame is exactly one window's output
     plain = transfer(model, driving, target, window=5, overlap=0)
-    centre = lambda x: x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2  # noqa: E731
-    torch.testing.assert_close(plain[5:], model(centre(driving)[None, 5:], centre(target)[None])[0])
+    torch.testing.assert_close(plain[5:], model(_centre(driving)[None, 5:], _centre(target)[None])[0])
     with pytest.raises(ValueError, match="overlap"):
         transfer(model, driving, target, window=3, overlap=3)
 
@@ -159,8 +162,7 @@ def test_interpolation_end_points_are_the_decoded_frames():
     start, end, target = torch.randn(20, 3), torch.randn(20, 3), torch.randn(25, 3)
     frames = interpolate(model, start, end, target, steps=5)
     assert frames.shape == (5, 25, 3)
-    centre = lambda x: x - (x.amax(-2, keepdim=True) + x.amin(-2, keepdim=True)) / 2  # noqa: E731
-    both = model(centre(torch.stack([start, end]))[None], centre(target)[None])[0]
+    both = model(_centre(torch.stack([start, end]))[None], _centre(target)[None])[0]
     torch.testing.assert_close(frames[0], both[0])
     torch.testing.assert_close(frames[-1], both[1])
 
