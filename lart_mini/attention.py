@@ -139,7 +139,7 @@ class CrossAttention(nn.Module):
         k = self.to_k(keys)  # (B, T, K, D)
         v = self.to_v(keys)  # (B, T, K, C)
         attended = chunked_attention(q, k, v, self.chunk)  # (B, T, N2, C)
-        return pose + self.gamma * attended  # (B, T, N2, C)
+        return torch.addcmul(pose, attended, self.gamma)  # (B, T, N2, C), pose + gamma * attended
 
     def weights(self, target_features: torch.Tensor, driving_features: torch.Tensor,
                 max_entries: int = 2**24) -> torch.Tensor:

@@ -128,6 +128,23 @@ def _bench_data(args) -> int:
     return 0
 
 
+def _bench(args) -> int:
+    import torch
+
+    from .bench import run_bench
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    out = Path(args.out or f"benchmarks/{args.budget}")
+    work = Path(args.work or f"runs/bench-{args.budget}")
+    result = run_bench(args.budget, out, work, progress=not args.quiet, force=args.force)
+    from .bench import markdown
+
+    print(markdown(result))
+    print(f"wrote {out / 'bench.md'} and {out / 'bench.json'}")
+    return 0
+
+
 def _demo(args) -> int:
     import numpy as np
 
@@ -202,6 +219,16 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench-data", help="measure triplet generation speed (samples per second)")
     b.add_argument("--count", type=int, default=50)
     b.set_defaults(func=_bench_data)
+
+    bn = sub.add_parser("bench", help="quality, interpolation, denoising and speed tables in one run")
+    bn.add_argument("--budget", default="quick", choices=["smoke", "quick", "full"],
+                    help="smoke: CI check of every path; quick: minutes; full: the committed figures")
+    bn.add_argument("--out", default=None, help="where bench.md / bench.json go (default benchmarks/BUDGET)")
+    bn.add_argument("--work", default=None, help="training runs, resumed on a rerun (default runs/bench-BUDGET)")
+    bn.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    bn.add_argument("--force", action="store_true", help="replace an existing bench.md / bench.json")
+    bn.add_argument("--quiet", action="store_true", help="no progress bars")
+    bn.set_defaults(func=_bench)
 
     d = sub.add_parser("demo", help="render sampled bodies doing several motions to a PNG")
     d.add_argument("--out", default="lart_mini_demo.png")

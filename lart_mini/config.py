@@ -68,7 +68,7 @@ class LARTConfig:
     temporal_embedding: bool = True
     output: str = "offset"
     attention_chunk: int = 1024
-    max_keys: int = 2048
+    max_keys: int = 256
     edge_weight: float = 5e-4
     metric_weight: float = 1e-3
     metric_vertices: int = 256

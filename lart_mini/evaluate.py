@@ -10,6 +10,7 @@ import torch
 
 from data_gen.dataset import TripletConfig, TripletDataset
 
+from .inference import transfer
 from .losses import pmd
 from .model import LART
 
@@ -17,13 +18,16 @@ from .model import LART
 @torch.no_grad()
 def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3,
              resolution: str = "small", target_resolution: str | None = None,
-             batch_size: int = 8, noise: float = 0.0, seed: int = 0) -> dict:
+             batch_size: int = 8, noise: float = 0.0, seed: int = 0,
+             window: int | None = None) -> dict:
     """PMD (m^2) of `model` and of the no-motion baseline on the first `samples` of a split.
 
     Args:
         model: a LART (any variant), or None to score the no-motion baseline only.
         split: "seen" or "unseen" ("train" works too, for a training-set check).
         frames: T of each window.
+        window: feed the model `window` frames at a time without overlap (1 for a
+            single-frame model); None feeds each T-frame sample whole.
 
     Returns:
         {"split", "samples", "pmd", "no_motion_pmd"} with PMD values in m^2.
@@ -44,7 +48,9 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         # pmd averages over frames and vertices; weight each batch by its sample count
         baseline += float(pmd(target[:, None].expand_as(gt), gt)) * n
         if model is not None:
-            total += float(pmd(model(driving, target), gt)) * n
+            pred = (model(driving, target) if window is None
+                    else transfer(model, driving, target, window=window, overlap=0))
+            total += float(pmd(pred, gt)) * n
     out = {"split": split, "samples": samples, "no_motion_pmd": baseline / samples}
     if model is not None:
         out["pmd"] = total / samples

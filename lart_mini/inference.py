@@ -32,14 +32,36 @@ def _as_batch(x: torch.Tensor, dims: int, name: str) -> tuple[torch.Tensor, bool
     return x, False
 
 
+def _window_starts(T: int, window: int, hop: int) -> list[int]:
+    starts = list(range(0, max(T - window, 0) + 1, hop))
+    if starts[-1] + window < T:
+        starts.append(T - window)  # a last window flush with the end
+    return starts
+
+
+def _window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
+    """Blend weights of window [s, e): ramps over the overlapping frames, so they sum to 1."""
+    w = torch.ones(e - s)
+    if overlap:
+        ramp = torch.arange(1, overlap + 1, dtype=torch.float32) / (overlap + 1)
+        if s > 0:
+            w[:overlap] = ramp[: e - s]
+        if e < T:
+            w[-overlap:] = torch.minimum(w[-overlap:], ramp.flip(0))
+    return w
+
+
 @torch.no_grad()
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
-             overlap: int = 1) -> torch.Tensor:
+             overlap: int = 1, windows_per_pass: int = 1) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, window by window.
 
     Windows of `window` frames step by `window - overlap`; where windows overlap the
     outputs are blended with linearly rising / falling weights, so there is no seam.
-    Inputs are centred on their bounding-box centres (the training protocol).
+    Inputs are centred on their bounding-box centres (the training protocol). Memory is
+    that of `windows_per_pass` windows, whatever T: linear in N2. On the CPU one window
+    per pass is fastest (`lart-mini bench`: bigger passes fall out of cache); on a GPU
+    more windows per pass keep the device busy.
 
     Args:
         driving: FloatTensor of shape (T, N1, 3) or (B, T, N1, 3), metres.
@@ -54,27 +76,27 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         raise ValueError(f"overlap must be in [0, window), got overlap={overlap}, window={window}")
     device = next(model.parameters()).device
     driving, target = centre(driving).to(device), centre(target).to(device)
-    B, T = driving.shape[:2]
-    out = torch.zeros(B, T, target.shape[1], 3, device=device)
+    B, T, N1 = driving.shape[:3]
+    N2 = target.shape[1]
+    length = min(window, T)  # every window has this length (the last is flush with the end)
+    starts = _window_starts(T, window, window - overlap)
+    out = torch.zeros(B, T, N2, 3, device=device)
     weight = torch.zeros(T, device=device)
-    hop = window - overlap
-    starts = list(range(0, max(T - window, 0) + 1, hop))
-    if starts[-1] + window < T:
-        starts.append(T - window)  # a last window flush with the end
-    for s in starts:
-        e = min(s + window, T)
-        pred = model(driving[:, s:e], target)                          # (B, e - s, N2, 3)
-        w = torch.ones(e - s, device=device)
-        if overlap:  # ramps over the overlapping frames, so weights sum to 1 there
-            ramp = torch.arange(1, overlap + 1, device=device, dtype=torch.float32) / (overlap + 1)
-            if s > 0:
-                w[:overlap] = ramp[: e - s]
-            if e < T:
-                w[-overlap:] = torch.minimum(w[-overlap:], ramp.flip(0))
-        out[:, s:e] += w[None, :, None, None] * pred
-        weight[s:e] += w
-    out = out / weight[None, :, None, None]
-    return out[0] if single else out
+    if windows_per_pass < 1:
+        raise ValueError(f"windows_per_pass must be >= 1, got {windows_per_pass}")
+    per_pass = windows_per_pass
+    for i in range(0, len(starts), per_pass):
+        group = starts[i:i + per_pass]
+        W = len(group)
+        windows = torch.stack([driving[:, s:s + length] for s in group], dim=1)   # (B, W, L, N1, 3)
+        pred = model(windows.reshape(B * W, length, N1, 3),
+                     target.repeat_interleave(W, dim=0))                           # (B*W, L, N2, 3)
+        pred = pred.view(B, W, length, N2, 3)
+        for j, s in enumerate(group):
+            w = _window_weights(T, s, s + length, overlap).to(device)
+            out[:, s:s + length] += w[None, :, None, None] * pred[:, j]
+            weight[s:s + length] += w
+    return (out / weight[None, :, None, None])[0] if single else out / weight[None, :, None, None]
 
 
 @torch.no_grad()

@@ -54,7 +54,8 @@ class SPAdaIN(nn.Module):
         """
         if self.normalize:
             x = vertex_instance_norm(x)  # (B, T, N2, C)
-        return x * (1 + self.gamma(xyz)) + self.beta(xyz)  # (B, T, N2, C)
+        # addcmul: one pass over x instead of a multiply and an add (x is the large tensor)
+        return torch.addcmul(self.beta(xyz), x, 1 + self.gamma(xyz))  # (B, T, N2, C)
 
 
 class SPAdaINResBlock(nn.Module):
@@ -89,7 +90,7 @@ class SPAdaINResBlock(nn.Module):
         Returns:
             FloatTensor of shape (B, T, N2, C).
         """
-        main = self.conv1(torch.relu(self.norm1(x, xyz)))  # (B, T, N2, C)
-        main = self.conv2(torch.relu(self.norm2(main, xyz)))  # (B, T, N2, C)
-        shortcut = self.conv_res(torch.relu(self.norm_res(x, xyz)))  # (B, T, N2, C)
-        return main + shortcut
+        main = self.conv1(self.norm1(x, xyz).relu_())  # (B, T, N2, C)
+        main = self.conv2(self.norm2(main, xyz).relu_())  # (B, T, N2, C)
+        shortcut = self.conv_res(self.norm_res(x, xyz).relu_())  # (B, T, N2, C)
+        return main.add_(shortcut)  # in place: a Linear's output is not needed by its backward

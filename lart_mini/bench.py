@@ -1,0 +1,299 @@
+"""`lart-mini bench`: quality and cost side by side, measured in one run on one machine.
+
+Sections (each a table in bench.md and a key in bench.json):
+    quality   PMD x 1e-4 on seen / unseen motions of five variants trained with the same
+              budget in this run (the analogue of the paper's tables 1 and 2);
+    interp    middle frames: latent interpolation vs linear interpolation of the driving
+              vertices followed by transfer;
+    denoise   PMD against the noise level on the driving sequence;
+    speed     ms per frame of a 30-frame sequence, peak memory, GFLOP per frame counted
+              from the layer sizes, achieved GFLOP/s against the measured matrix-multiply
+              rate, and the settings tried (threads, inference mode, attention backends,
+              torch.compile).
+
+Training runs live in the work folder and resume when the bench is rerun, so a bench
+that is cut off loses at most one checkpoint interval per variant.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from data_gen import humanoid, make_triplet, shaped_rest
+from data_gen.atomic import atomic_open
+from data_gen.dataset import TripletConfig, centre
+from data_gen.shapes import Shape
+
+from .checkpoint import load_model
+from .config import LARTConfig
+from .evaluate import evaluate
+from .flops import matmul_rate, model_flops
+from .inference import denoise, interpolate, transfer
+from .losses import pmd
+from .train import TrainConfig, pick_device, train
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much a bench run trains and measures.
+
+    Attributes:
+        steps, batch_size: training budget of every variant (the same for all).
+        eval_samples: samples per split for the quality table.
+        interp_samples, denoise_samples: samples per split / noise level.
+        sizes: target vertex counts N2 for the speed table.
+        frames: length of the timed sequence. repeats: timed runs (the median is kept).
+        compile: also try torch.compile (minutes of compilation on a CPU).
+    """
+
+    steps: int
+    batch_size: int
+    eval_samples: int
+    interp_samples: int
+    denoise_samples: int
+    sizes: tuple[int, ...]
+    frames: int
+    repeats: int
+    compile: bool
+
+
+BUDGETS = {
+    # the CI smoke check: every code path, no meaningful numbers
+    "smoke": Budget(2, 2, 4, 2, 2, (1000,), 6, 1, False),
+    "quick": Budget(150, 4, 32, 8, 8, (1000, 6890), 30, 2, False),
+    "full": Budget(1500, 4, 128, 32, 16, (1000, 2000, 4000, 6890, 14000, 28000), 30, 3, True),
+}
+#: Variant name -> (model config, train-config overrides, evaluation window).
+VARIANTS = {
+    "NPT-style (per frame)": (LARTConfig.npt_baseline(), {}, None),
+    "LART single frame": (LARTConfig(), {"frames": 1}, 1),
+    "LART without metric loss": (LARTConfig(metric_weight=0.0), {}, None),
+    "LART": (LARTConfig(), {}, None),
+}
+NOISE = (0.0, 0.005, 0.01, 0.02, 0.04, 0.08)  # metres
+SPEED_DRIVING = "smpl"   # the timed driving sequence: 6,890 vertices, as SMPL
+TIMED_SIZE = 6890        # where the settings (threads, backends, compile) are compared
+
+
+def machine() -> dict:
+    """What the numbers were measured on."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    info = {"cpu": cpu, "cores": os.cpu_count(), "torch": torch.__version__, "threads": torch.get_num_threads(),
+            "python": platform.python_version(), "device": str(pick_device())}
+    if torch.cuda.is_available():
+        info["gpu"] = torch.cuda.get_device_name()
+    return info
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name.lower()).strip("_")
+
+
+def train_variants(budget: Budget, work: Path, progress: bool) -> dict:
+    """Train (or resume) every variant with the same budget; return name -> (model, seconds)."""
+    base = TrainConfig(steps=budget.steps, batch_size=budget.batch_size, seed=0,
+                       log_every=max(1, budget.steps // 50), checkpoint_every=max(1, budget.steps // 12))
+    trained = {}
+    for name, (model_config, overrides, _) in VARIANTS.items():
+        run = work / _slug(name)
+        ckpt = run / "last.pt"
+        done = ckpt.exists() and torch.load(ckpt, map_location="cpu", weights_only=True)["step"] >= budget.steps
+        if not done:
+            train(model_config, replace(base, **overrides), run, resume=ckpt.exists(), progress=progress)
+        model, payload = load_model(ckpt, map_location=pick_device())
+        trained[name] = (model, payload["metrics"]["elapsed_s"])
+    return trained
+
+
+def quality(trained: dict, budget: Budget) -> list[dict]:
+    rows = []
+    for split in ("seen", "unseen"):
+        base = evaluate(None, split, samples=budget.eval_samples)
+        rows.append({"method": "no motion", "split": split, "pmd": base["no_motion_pmd"], "train_s": 0.0,
+                     "samples_per_s": None})
+        for name, (model, seconds) in trained.items():
+            r = evaluate(model, split, samples=budget.eval_samples, window=VARIANTS[name][2])
+            rows.append({"method": name, "split": split, "pmd": r["pmd"], "train_s": seconds,
+                         "samples_per_s": budget.steps * budget.batch_size / seconds})
+    return rows
+
+
+def interpolation(model, budget: Budget) -> list[dict]:
+    """PMD of the 3 middle frames of 5 (2 frames apart: the span phase 2 trains on)."""
+    rows = []
+    for split in ("seen", "unseen"):
+        config = TripletConfig(split=split, frames=5, frame_step=2, length=budget.interp_samples)
+        err = {"latent interpolation": [], "linear driving, then transfer": [], "true driving (reference)": []}
+        for i in range(budget.interp_samples):
+            s = make_triplet(config, i)
+            drv, tgt, gt = (torch.tensor(a) for a in (s.driving, s.target, s.ground_truth))
+            alpha = torch.linspace(0, 1, 5)[:, None, None]
+            linear = (1 - alpha) * drv[0] + alpha * drv[-1]                        # (5, N1, 3)
+            outs = {"latent interpolation": interpolate(model, drv[0], drv[-1], tgt, steps=5),
+                    "linear driving, then transfer": transfer(model, linear, tgt),
+                    "true driving (reference)": transfer(model, drv, tgt)}
+            for key, out in outs.items():
+                err[key].append(float(pmd(out[1:4], gt[1:4])))
+        rows += [{"method": k, "split": split, "pmd": float(np.mean(v))} for k, v in err.items()]
+    return rows
+
+
+def denoising(model, budget: Budget) -> list[dict]:
+    """Noisy driving sequence -> transfer onto the same body's clean rest mesh (paper 4.5)."""
+    rows, rng = [], np.random.default_rng(0)
+    config = TripletConfig(split="seen", frames=3, shuffle=False, length=budget.denoise_samples)
+    samples = [make_triplet(config, i) for i in range(budget.denoise_samples)]
+    templates = [torch.tensor(centre(shaped_rest(humanoid("small"), Shape(**s.info["driving_shape"]))[0]))
+                 for s in samples]
+    for sigma in NOISE:
+        noisy_err, out_err = [], []
+        for s, template in zip(samples, templates):
+            clean = torch.tensor(s.driving)
+            noisy = clean + torch.tensor(rng.normal(0, sigma, clean.shape), dtype=torch.float32)
+            noisy_err.append(float(pmd(noisy, clean)))
+            out_err.append(float(pmd(denoise(model, noisy, template), clean)))
+        rows.append({"sigma_m": sigma, "noisy_pmd": float(np.mean(noisy_err)), "denoised_pmd": float(np.mean(out_err))})
+    return rows
+
+
+def speed(model_path: Path, budget: Budget, work: Path) -> dict:
+    from . import speed as sp
+
+    sample = make_triplet(TripletConfig(split="seen", frames=budget.frames, driving_resolution=SPEED_DRIVING,
+                                        target_resolution="detailed", shuffle=False, length=1), 0)
+    inputs = work / "speed_inputs.npz"
+    np.savez(inputs, driving=sample.driving, target=sample.target)
+    sizes = sp.measure_sizes(model_path, inputs, budget.sizes, budget.repeats)
+    device = pick_device()
+    model, _ = load_model(model_path, map_location=device)
+    n2 = min(TIMED_SIZE, len(sample.target))
+    driving = torch.tensor(sample.driving[None, :3], dtype=torch.float32, device=device)                  # (1, 3, N1, 3)
+    target = torch.tensor(sp.targets_of_size(sample.target, n2)[None], dtype=torch.float32, device=device)  # (1, N2, 3)
+    out = {"sizes": sizes, "matmul_gflops": matmul_rate(device=device),
+           "settings": sp.settings(model, driving, target, budget.repeats, budget.compile),
+           "window": {"n1": int(driving.shape[2]), "n2": n2, "frames": 3}}
+    if device.type == "cpu":
+        out["dominant_layers"] = sp.dominant_layers(model, driving, target)
+    start, count = time.perf_counter(), 4 * budget.batch_size
+    config = TripletConfig(split="train")
+    for i in range(count):
+        make_triplet(config, i)
+    out["data_samples_per_s"] = count / (time.perf_counter() - start)
+    return out
+
+
+def _fmt(x, digits=2):
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def markdown(result: dict) -> str:
+    m, b = result["machine"], result["budget"]
+    lines = [f"# lart-mini bench ({result['budget_name']} budget)", "",
+             f"Machine: {m['cpu']}, {m['cores']} cores, torch {m['torch']} with {m['threads']} threads, "
+             f"device {m['device']}{', ' + m['gpu'] if 'gpu' in m else ''}; Python {m['python']}. "
+             f"Written {result['date']} by `{result['command']}` in {result['wall_s'] / 60:.1f} min.", "",
+             f"Budget of every trained variant: {b['steps']} steps x batch {b['batch_size']} "
+             f"({b['steps'] * b['batch_size']} triplets, small 1,200-vertex bodies, T = 3); "
+             f"{b['eval_samples']} evaluation samples per split.", "",
+             "## Quality (PMD x 1e-4, lower is better; the paper's tables 1-2 analogue)", "",
+             "| method | seen | unseen | training time (min) | training samples/s |", "|---|---|---|---|---|"]
+    q = result["quality"]
+    for name in dict.fromkeys(r["method"] for r in q):
+        seen, unseen = (next(r for r in q if r["method"] == name and r["split"] == s) for s in ("seen", "unseen"))
+        lines.append(f"| {name} | {seen['pmd'] * 1e4:.2f} | {unseen['pmd'] * 1e4:.2f} | "
+                     f"{seen['train_s'] / 60:.1f} | {_fmt(seen['samples_per_s'], 1)} |")
+    lines += ["", "## Interpolation (PMD x 1e-4 of the 3 middle frames of 5, frames 2 apart)", "",
+              "| method | seen | unseen |", "|---|---|---|"]
+    it = result["interp"]
+    for name in dict.fromkeys(r["method"] for r in it):
+        vals = [next(r for r in it if r["method"] == name and r["split"] == s)["pmd"] * 1e4 for s in ("seen", "unseen")]
+        lines.append(f"| {name} | {vals[0]:.2f} | {vals[1]:.2f} |")
+    lines += ["", "## Denoising (seen motions; PMD x 1e-4 against the clean sequence)", "",
+              "| noise sigma (mm) | noisy input | denoised by LART |", "|---|---|---|"]
+    for r in result["denoise"]:
+        lines.append(f"| {r['sigma_m'] * 1000:.0f} | {r['noisy_pmd'] * 1e4:.2f} | {r['denoised_pmd'] * 1e4:.2f} |")
+    s = result["speed"]
+    lines += ["", f"## Speed (LART, default config; `transfer` of a {s['sizes'][0]['frames']}-frame sequence, "
+              f"windows of 3 overlapping by 1; driving N1 = {s['sizes'][0]['n1']})", "",
+              f"Measured fp32 matrix-multiply rate on this machine, this run: {s['matmul_gflops']:.0f} GFLOP/s.", "",
+              "| N2 | ms per frame | peak memory (MiB) | model GFLOP per frame | achieved GFLOP/s | of matmul rate |",
+              "|---|---|---|---|---|---|"]
+    for r in s["sizes"]:
+        lines.append(f"| {r['n2']:,} | {r['ms_per_frame']:.1f} | {_fmt(r['peak_mib'], 0)} | {r['gflop_per_frame']:.2f} | "
+                     f"{r['gflops']:.0f} | {r['gflops'] / s['matmul_gflops']:.0%} |")
+    lines.append(f"\nPeak memory is {s['sizes'][0]['memory']}, whole process (torch and the model included).")
+    if "memory_fit" in s:
+        f = s["memory_fit"]
+        lines.append(f"Least-squares fit, peak MiB = {f['a']:.0f} + {f['b'] * 1000:.2f} per 1,000 vertices "
+                     f"+ {f['c'] * 1e6:.3f} per 1,000^2: the quadratic term is {f['quadratic_share']:.1%} of the "
+                     f"peak at N2 = {f['n2_max']:,}.")
+    w = s["window"]
+    lines += ["", f"## Settings tried (one window: T = 3, N1 = {w['n1']:,}, N2 = {w['n2']:,}; ms per frame)", "",
+              "| setting | ms per frame | note |", "|---|---|---|"]
+    for r in s["settings"]:
+        lines.append(f"| {r['setting']} | {_fmt(r['ms_per_frame'], 1)} | {r.get('note', '')} |")
+    if "dominant_layers" in s:
+        d = s["dominant_layers"]
+        lines += ["", f"Dominant layers (torch.profiler, same window): matrix multiplies take "
+                  f"{d['matmul_time_share']:.0%} of the operator time and run at {_fmt(d['matmul_gflops'], 0)} GFLOP/s, "
+                  f"{d['matmul_gflops'] / s['matmul_gflops']:.0%} of the measured matmul rate. "
+                  f"Largest operator shares: " + ", ".join(f"{k} {v:.0%}" for k, v in d["ops"].items()) + "."]
+    lines.append(f"\nData generation (training triplets, T = 3, one process): {s['data_samples_per_s']:.1f} samples/s.")
+    return "\n".join(lines) + "\n"
+
+
+def memory_fit(rows: list[dict]) -> dict | None:
+    """Fit peak = a + b N2 + c N2^2 and say how much of the largest peak the N2^2 term is."""
+    pts = [(r["n2"], r["peak_mib"]) for r in rows if r["peak_mib"] is not None]
+    if len(pts) < 4:
+        return None
+    n, mib = np.array(pts, dtype=float).T
+    c, b, a = np.polyfit(n, mib, 2)
+    return {"a": float(a), "b": float(b), "c": float(c), "n2_max": int(n.max()),
+            "quadratic_share": float(max(c, 0.0) * n.max() ** 2 / mib[n.argmax()])}
+
+
+def run_bench(budget_name: str, out: Path, work: Path, progress: bool = True, force: bool = False) -> dict:
+    """Run every section and write out/bench.json and out/bench.md; return the result."""
+    if budget_name not in BUDGETS:
+        raise ValueError(f"budget must be one of {sorted(BUDGETS)}, got {budget_name!r}")
+    budget = BUDGETS[budget_name]
+    files = [out / "bench.json", out / "bench.md"]
+    if any(f.exists() for f in files) and not force:
+        raise FileExistsError(f"{out} already holds a bench result; pass --force to replace it")
+    start = time.perf_counter()
+    work.mkdir(parents=True, exist_ok=True)
+    result = {"budget_name": budget_name, "budget": asdict(budget), "machine": machine(),
+              "command": " ".join(["lart-mini", *sys.argv[1:]]) if sys.argv[0].endswith("lart-mini") else "run_bench",
+              "date": time.strftime("%Y-%m-%d")}
+    trained = train_variants(budget, work, progress)
+    result["quality"] = quality(trained, budget)
+    lart = trained["LART"][0]
+    result["interp"] = interpolation(lart, budget)
+    result["denoise"] = denoising(lart, budget)
+    result["speed"] = speed(work / _slug("LART") / "last.pt", budget, work)
+    fit = memory_fit(result["speed"]["sizes"])
+    if fit:
+        result["speed"]["memory_fit"] = fit
+    result["wall_s"] = time.perf_counter() - start
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_open(files[0]) as fh:
+        fh.write(json.dumps(result, indent=2).encode())
+    with atomic_open(files[1]) as fh:
+        fh.write(markdown(result).encode())
+    return result
