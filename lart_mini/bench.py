@@ -279,7 +279,8 @@ def run_bench(budget_name: str, out: Path, work: Path, progress: bool = True, fo
     start = time.perf_counter()
     work.mkdir(parents=True, exist_ok=True)
     result = {"budget_name": budget_name, "budget": asdict(budget), "machine": machine(),
-              "command": " ".join(["lart-mini", *sys.argv[1:]]) if sys.argv[0].endswith("lart-mini") else "run_bench",
+              "command": " ".join(["lart-mini", *sys.argv[1:]]) if sys.argv[0].endswith(("lart-mini", "cli.py"))
+              else f"run_bench({budget_name!r})",
               "date": time.strftime("%Y-%m-%d")}
     trained = train_variants(budget, work, progress)
     result["quality"] = quality(trained, budget)
