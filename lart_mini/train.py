@@ -8,6 +8,10 @@ Every step's batch is a pure function of (seed, step), and the only other random
 the vertex subset) comes from a generator saved in the checkpoint, so a run stopped at any
 checkpoint and resumed ends with the same weights as one that never stopped (on the CPU).
 
+Under ``torchrun`` (WORLD_SIZE > 1) the model is wrapped in DistributedDataParallel (gloo
+on the CPU, nccl on GPUs); rank r of W trains on samples (step * W + r) * B ... + B - 1,
+its own shard of the procedural data, and only rank 0 writes the log and checkpoints.
+
 Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, C channels.
 """
 from __future__ import annotations
@@ -86,10 +90,47 @@ def _datasets(tc: TrainConfig):
     return TripletDataset(base), TripletDataset(replace(base, frame_step=tc.phase2_frame_step))
 
 
-def batch_for_step(dataset: TripletDataset, step: int, batch_size: int) -> dict:
-    """The batch of a step: samples step * B ... step * B + B - 1 (mod the split's length)."""
-    items = [dataset[(step * batch_size + b) % len(dataset)] for b in range(batch_size)]
+def batch_indices(step: int, batch_size: int, rank: int = 0, world: int = 1) -> list[int]:
+    """Sample indices of a step on one rank: (step * world + rank) * B ... + B - 1."""
+    first = (step * world + rank) * batch_size
+    return list(range(first, first + batch_size))
+
+
+def batch_for_step(dataset: TripletDataset, step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict:
+    """The batch of a step (indices from `batch_indices`, mod the split's length)."""
+    items = [dataset[i % len(dataset)] for i in batch_indices(step, batch_size, rank, world)]
     return {k: torch.stack([it[k] for it in items]) for k in items[0]}
+
+
+class _Loss(torch.nn.Module):
+    """training_loss as a module's forward, so DistributedDataParallel can wrap it."""
+
+    def __init__(self, model: LART) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, batch: dict, metric: bool, generator: torch.Generator) -> dict:
+        return training_loss(self.model, batch, metric, generator)
+
+
+def _distributed(device_name: str) -> tuple[int, int, torch.device | None, bool]:
+    """(rank, world size, device or None, whether we started the process group)."""
+    import os
+
+    import torch.distributed as dist
+
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world <= 1 or not dist.is_available():
+        return 0, 1, None, False
+    started = not dist.is_initialized()
+    cuda = pick_device(device_name).type == "cuda"
+    if started:
+        dist.init_process_group("nccl" if cuda else "gloo")
+    device = None
+    if cuda:
+        device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", "0")))
+        torch.cuda.set_device(device)
+    return dist.get_rank(), dist.get_world_size(), device, started
 
 
 def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Generator) -> dict:
@@ -124,16 +165,23 @@ def train(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bo
     """Train and write `out`/last.pt (checkpoint) and `out`/log.jsonl (one line per log step).
 
     With `resume`, continue from `out`/last.pt exactly where it stopped. Without it, an
-    existing run in `out` is refused rather than overwritten.
+    existing run in `out` is refused rather than overwritten. Returns the checkpoint path.
     """
+    return train_model(model_config, tc, out, resume, progress)[1]
+
+
+def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
+                progress: bool = True) -> tuple[LART, Path]:
+    """`train`, returning this process's trained model too (each rank's, under torchrun)."""
     from tqdm import tqdm
 
     out = Path(out)
     ckpt_path, log_path = out / "last.pt", out / "log.jsonl"
     if ckpt_path.exists() and not resume:
         raise FileExistsError(f"{out} already holds a run; pass --resume to continue it, or pick a new --out")
-    device = pick_device(tc.device)
-    torch.manual_seed(tc.seed)
+    rank, world, dist_device, started = _distributed(tc.device)
+    device = dist_device or pick_device(tc.device)
+    torch.manual_seed(tc.seed)  # every rank starts from the same weights
     model = LART(model_config).to(device)
     optim = torch.optim.Adam(model.parameters(), lr=tc.lr)
     sched = torch.optim.lr_scheduler.MultiStepLR(
@@ -149,18 +197,26 @@ def train(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bo
         sched.load_state_dict(payload["scheduler"])
         generator.set_state(payload["generator"])
         step, elapsed = payload["step"], payload["metrics"].get("elapsed_s", 0.0)
-        _truncate_log(log_path, step)
-    out.mkdir(parents=True, exist_ok=True)
+        if payload["metrics"].get("world_size", 1) != world:
+            raise ValueError(f"{ckpt_path} was trained on {payload['metrics'].get('world_size', 1)} processes; "
+                             f"resume it on as many (this is {world}), or the data shards would change")
+        if rank == 0:
+            _truncate_log(log_path, step)
+    if rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
     phase1, phase2 = _datasets(tc)
     phase2_from = round(tc.phase2_start * tc.steps)
-    bar = tqdm(total=tc.steps, initial=step, desc="train", unit="step", disable=not progress)
+    bar = tqdm(total=tc.steps, initial=step, desc="train", unit="step", disable=not progress or rank > 0)
     model.train()
+    loss_fn = _Loss(model)
+    if world > 1:
+        loss_fn = torch.nn.parallel.DistributedDataParallel(loss_fn, device_ids=[device] if device.type == "cuda" else None)
     while step < tc.steps:
         t0 = time.perf_counter()
         in_phase2 = step >= phase2_from and tc.frames >= 2
-        batch = batch_for_step(phase2 if in_phase2 else phase1, step, tc.batch_size)
+        batch = batch_for_step(phase2 if in_phase2 else phase1, step, tc.batch_size, rank, world)
         batch = {k: v.to(device) for k, v in batch.items()}
-        terms = training_loss(model, batch, metric=in_phase2, generator=generator)
+        terms = loss_fn(batch, in_phase2, generator)
         optim.zero_grad(set_to_none=True)
         terms["total"].backward()
         optim.step()
@@ -169,17 +225,36 @@ def train(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bo
         elapsed += time.perf_counter() - t0
         bar.update(1)
         if step % tc.log_every == 0 or step == tc.steps:
+            values = _mean_over_ranks(terms, world)
             row = {"step": step, "phase": 2 if in_phase2 else 1, "lr": optim.param_groups[0]["lr"],
-                   "elapsed_s": round(elapsed, 2), **{k: v.item() for k, v in terms.items()}}
-            with open(log_path, "a") as fh:
-                fh.write(json.dumps(row) + "\n")
+                   "elapsed_s": round(elapsed, 2), **values}
+            if rank == 0:
+                with open(log_path, "a") as fh:
+                    fh.write(json.dumps(row) + "\n")
             bar.set_postfix(rec=f"{row['rec']:.2e}")
-        if step % tc.checkpoint_every == 0 or step == tc.steps:
-            save_checkpoint(ckpt_path, model, step, {"elapsed_s": elapsed},
+        if rank == 0 and (step % tc.checkpoint_every == 0 or step == tc.steps):
+            save_checkpoint(ckpt_path, model, step, {"elapsed_s": elapsed, "world_size": world},
                             train_config=_jsonable(tc), optimizer=optim.state_dict(),
                             scheduler=sched.state_dict(), generator=generator.get_state())
     bar.close()
-    return ckpt_path
+    if started:
+        import torch.distributed as dist
+
+        dist.barrier()  # rank 0's last checkpoint is on disk before anyone returns
+        dist.destroy_process_group()
+    return model, ckpt_path
+
+
+def _mean_over_ranks(terms: dict, world: int) -> dict:
+    """Loss terms as floats, averaged over the ranks (each rank's own batch otherwise)."""
+    keys = sorted(terms)
+    values = torch.stack([terms[k].detach().float() for k in keys])
+    if world > 1:
+        import torch.distributed as dist
+
+        dist.all_reduce(values)
+        values /= world
+    return dict(zip(keys, values.tolist()))
 
 
 def _jsonable(tc: TrainConfig) -> dict:

@@ -1,0 +1,23 @@
+"""Run by tests/test_distributed.py under torchrun: train a tiny model, dump this rank's weights.
+
+Usage: python -m torch.distributed.run --standalone --nproc_per_node 2 tests/ddp_worker.py RUN DUMP
+"""
+import os
+import sys
+
+import torch
+
+from lart_mini.config import LARTConfig
+from lart_mini.train import TrainConfig, train_model
+
+TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+# Phase 1 only (phase2_start=1): no per-sample random alpha, so two ranks of B=1 must match
+# one process of B=2 up to float rounding.
+CONFIG = TrainConfig(steps=3, batch_size=1, lr=1e-2, phase2_start=1.0, log_every=1, checkpoint_every=10,
+                     device="cpu")
+
+if __name__ == "__main__":
+    torch.set_num_threads(1)
+    run, dump = sys.argv[1], sys.argv[2]
+    model, _ = train_model(LARTConfig(**TINY), CONFIG, run, progress=False)
+    torch.save(model.state_dict(), os.path.join(dump, f"rank{os.environ['RANK']}.pt"))

@@ -1,0 +1,114 @@
+"""`lart-mini bench` at its smallest size (a smoke check, no time assertions), FLOP counts, CUDA path."""
+import json
+import math
+
+import pytest
+import torch
+
+from lart_mini import LART, LARTConfig
+from lart_mini.bench import memory_fit, run_bench
+from lart_mini.cli import main as cli
+from lart_mini.flops import model_flops
+from lart_mini.inference import transfer
+
+MATMULS = ("aten::mm", "aten::addmm", "aten::bmm")
+
+
+def _profiled_matmul_flops(model, driving, target):
+    from torch.nn.attention import SDPBackend, sdpa_kernel
+    from torch.profiler import ProfilerActivity, profile
+
+    # The math backend runs attention as bmm, which the profiler counts; a fused (flash)
+    # kernel, chosen when values are as wide as keys, is invisible to it.
+    with torch.inference_mode(), sdpa_kernel([SDPBackend.MATH]), \
+            profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
+        model(driving, target)
+    return sum(e.flops for e in prof.key_averages() if e.key in MATMULS)
+
+
+@pytest.mark.parametrize("config", [LARTConfig(use_temporal=False, max_keys=64), LARTConfig.npt_baseline(),
+                                    LARTConfig(use_temporal=False, max_keys=1000, channels=64)],
+                         ids=["attention-subsampled", "npt", "attention-all-keys"])
+def test_flops_from_layer_sizes_equal_what_the_profiler_counts(config):
+    torch.manual_seed(0)
+    model = LART(config).eval()
+    driving, target = torch.randn(1, 3, 300, 3), torch.randn(1, 500, 3)
+    assert model_flops(config, 300, 500, 3)["total"] == _profiled_matmul_flops(model, driving, target)
+
+
+def test_flops_of_the_temporal_transformer_are_a_negligible_remainder():
+    # The profiler does not see inside the fused Transformer layer in inference; the count
+    # with it switched on must still agree to 0.1 %.
+    torch.manual_seed(0)
+    config = LARTConfig(max_keys=64)
+    counted = _profiled_matmul_flops(LART(config).eval(), torch.randn(1, 3, 300, 3), torch.randn(1, 500, 3))
+    assert model_flops(config, 300, 500, 3)["total"] == pytest.approx(counted, rel=1e-3)
+
+
+def test_flops_grow_linearly_in_the_target_size():
+    f = [model_flops(LARTConfig(), 6890, n, 3)["total"] for n in (1000, 2000, 3000)]
+    assert f[2] - f[1] == f[1] - f[0] > 0
+
+
+def test_memory_fit_tells_linear_from_quadratic():
+    n = [1000, 2000, 4000, 8000, 16000, 28000]
+    linear = memory_fit([{"n2": x, "peak_mib": 400 + 0.05 * x} for x in n])
+    quadratic = memory_fit([{"n2": x, "peak_mib": 400 + 4e-6 * x * x} for x in n])
+    assert linear["quadratic_share"] < 1e-6
+    assert quadratic["quadratic_share"] > 0.5
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("bench")
+    return tmp, run_bench("smoke", tmp / "out", tmp / "work", progress=False)
+
+
+def test_smoke_bench_writes_every_table(smoke):
+    tmp, result = smoke
+    saved = json.loads((tmp / "out" / "bench.json").read_text())
+    assert saved["machine"]["torch"] == torch.__version__ and saved["machine"]["threads"] >= 1
+    methods = {r["method"] for r in saved["quality"]}
+    assert methods == {"no motion", "NPT-style (per frame)", "LART single frame", "LART without metric loss", "LART"}
+    assert len(saved["quality"]) == 10 and all(math.isfinite(r["pmd"]) and r["pmd"] > 0 for r in saved["quality"])
+    assert {r["method"] for r in saved["interp"]} >= {"latent interpolation", "linear driving, then transfer"}
+    noise = [r["noisy_pmd"] for r in saved["denoise"]]
+    assert noise[0] == 0 and noise == sorted(noise)  # more noise, farther from the clean sequence
+    row = saved["speed"]["sizes"][0]
+    assert row["n2"] == 1000 and row["ms_per_frame"] > 0 and row["gflop_per_frame"] > 0
+    assert row["peak_mib"] is None or row["peak_mib"] > row["rss_before_mib"] > 0
+    assert saved["speed"]["matmul_gflops"] > 0
+    md = (tmp / "out" / "bench.md").read_text()
+    for heading in ("## Quality", "## Interpolation", "## Denoising", "## Speed", "## Settings tried"):
+        assert heading in md
+    assert "| LART | " in md
+
+
+def test_bench_refuses_to_overwrite_a_result(smoke, capsys):
+    tmp, _ = smoke
+    before = (tmp / "out" / "bench.json").read_bytes()
+    code = cli(["bench", "--budget", "smoke", "--out", str(tmp / "out"), "--work", str(tmp / "work"), "--quiet"])
+    assert code == 2 and "--force" in capsys.readouterr().err
+    assert (tmp / "out" / "bench.json").read_bytes() == before
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
+def test_cuda_transfer_matches_the_cpu():
+    torch.manual_seed(0)
+    model = LART(LARTConfig(max_keys=64)).eval()
+    with torch.no_grad():
+        model.attention.gamma.fill_(0.5)
+    driving, target = torch.randn(5, 300, 3) * 0.3, torch.randn(400, 3) * 0.3
+    cpu = transfer(model, driving, target)
+    gpu = transfer(model.cuda(), driving, target)
+    assert gpu.is_cuda
+    torch.testing.assert_close(gpu.cpu(), cpu, rtol=1e-3, atol=1e-4)
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
+def test_cuda_training_runs(tmp_path):
+    from lart_mini.train import TrainConfig, train_model
+
+    model, ckpt = train_model(LARTConfig(channels=16, encoder_widths=(8, 8), temporal_heads=2),
+                              TrainConfig(steps=2, batch_size=2, device="cuda"), tmp_path / "run", progress=False)
+    assert next(model.parameters()).is_cuda and ckpt.exists()
