@@ -128,6 +128,65 @@ def _bench_data(args) -> int:
     return 0
 
 
+def _read_driving(args):
+    """The driving sequence (T, N1, 3) and its faces: a file, a folder of frames, or a built-in motion."""
+    import numpy as np
+
+    from .meshio import load_mesh, load_sequence
+
+    if args.motion:
+        from data_gen import FAMILIES, Motion, humanoid, pose
+        from data_gen.motions import frame_times
+        from data_gen.shapes import Shape
+
+        if args.motion not in FAMILIES:
+            raise ValueError(f"--motion must be one of {', '.join(sorted(FAMILIES))}, got {args.motion!r}")
+        template = humanoid("small")
+        motion = Motion(args.motion, {"amp": 1.0, "freq": FAMILIES[args.motion].__defaults__[1], "phase": 0.0, "side": 1})
+        return pose(template, Shape(), motion, frame_times(args.frames)).astype(np.float32), template.faces
+    path = Path(args.driving)
+    if path.is_dir():
+        return load_sequence(path)
+    if path.suffix.lower() == ".glb":
+        from .export import read_glb_frames
+
+        frames = read_glb_frames(path)
+        return frames, load_mesh(path).faces
+    raise ValueError(f"--driving must be a folder of frames or an animated .glb (from lart-mini transfer), got {path}")
+
+
+def _transfer(args) -> int:
+    import numpy as np
+
+    from .checkpoint import load_model
+    from .export import export_glb, export_obj_sequence
+    from .inference import CHECKPOINTS, PRETRAINED, transfer
+    from .meshio import load_mesh
+
+    if bool(args.driving) == bool(args.motion):
+        raise ValueError("give exactly one of --driving (your frames) or --motion (a built-in motion)")
+    out = Path(args.out)
+    if out.suffix.lower() not in (".glb", ".gif", "") or (out.suffix == "" and out.is_file()):
+        raise ValueError(f"--out must end in .glb or .gif, or name a folder for an OBJ sequence, got {out}")
+    if out.exists() and not args.force and (out.is_file() or any(out.glob("frame_*.obj"))):
+        raise FileExistsError(f"{out} exists; pass --force to replace it")
+    driving, _ = _read_driving(args)
+    target = load_mesh(args.target)
+    model, _ = load_model(args.checkpoint or CHECKPOINTS / PRETRAINED)
+    frames = transfer(model, driving, target.vertices).numpy()
+    frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
+    if out.suffix.lower() == ".glb":
+        export_glb(frames, target.faces, out, fps=args.fps, force=args.force)
+    elif out.suffix.lower() == ".gif":
+        from .export import export_gif
+
+        export_gif(frames, target.faces, out, fps=args.fps, force=args.force)
+    else:
+        export_obj_sequence(frames, target.faces, out, force=args.force)
+    print(f"wrote {out}: {len(frames)} frames of {target.vertices.shape[0]} vertices ({np.ptp(frames[..., 1]):.2f} units tall)")
+    return 0
+
+
 def _bench(args) -> int:
     import torch
 
@@ -220,6 +279,17 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--count", type=int, default=50)
     b.set_defaults(func=_bench_data)
 
+    tr = sub.add_parser("transfer", help="move your own mesh with a driving sequence; write GLB, GIF or OBJs")
+    tr.add_argument("--driving", default=None, help="a folder of frames (OBJ/PLY/GLB/OFF/STL) or an animated .glb")
+    tr.add_argument("--motion", default=None, help="or a built-in motion family, e.g. walk, kick")
+    tr.add_argument("--frames", type=int, default=60, help="frames of the built-in motion (30 fps)")
+    tr.add_argument("--target", required=True, help="your mesh: OBJ, PLY, GLB/glTF, OFF or STL")
+    tr.add_argument("--out", required=True, help="result.glb (animated), result.gif, or a folder for frame_*.obj")
+    tr.add_argument("--checkpoint", default=None, help="default: the shipped lart_small")
+    tr.add_argument("--fps", type=float, default=30.0)
+    tr.add_argument("--force", action="store_true", help="replace an existing output")
+    tr.set_defaults(func=_transfer)
+
     bn = sub.add_parser("bench", help="quality, interpolation, denoising and speed tables in one run")
     bn.add_argument("--budget", default="quick", choices=["smoke", "quick", "full"],
                     help="smoke: CI check of every path; quick: minutes; full: the committed figures")
@@ -238,12 +308,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import warnings
+
     args = build_parser().parse_args(argv)
-    try:
-        return args.func(args)
-    except (ValueError, FileExistsError, FileNotFoundError, IndexError, KeyError) as err:
-        print(f"lart-mini {args.command}: error: {err}", file=sys.stderr)
-        return 2
+
+    def one_line(message, category, filename, lineno, file=None, line=None):  # no source line, no path
+        print(f"lart-mini {args.command}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = one_line
+        try:
+            return args.func(args)
+        except (ValueError, FileExistsError, FileNotFoundError, IndexError, KeyError) as err:
+            print(f"lart-mini {args.command}: error: {err}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

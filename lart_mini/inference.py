@@ -12,6 +12,7 @@ import torch
 from .checkpoint import load_model
 from .losses import centre
 from .model import LART
+from .validate import HUMAN_SCALE, InputError, check_points, scale_factor
 
 #: The shipped checkpoints, their logs and evaluations, inside the package.
 CHECKPOINTS = Path(str(resources.files("lart_mini") / "checkpoints"))
@@ -23,13 +24,17 @@ def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") 
     return load_model(CHECKPOINTS / name, map_location=device)[0]
 
 
-def _as_batch(x: torch.Tensor, dims: int, name: str) -> tuple[torch.Tensor, bool]:
-    x = torch.as_tensor(x, dtype=torch.float32)
-    if x.dim() == dims - 1:
-        return x[None], True
-    if x.dim() != dims:
-        raise ValueError(f"{name} must have {dims - 1} or {dims} dimensions, got shape {tuple(x.shape)}")
-    return x, False
+def _as_batch(x, dims: int, name: str) -> tuple[torch.Tensor, bool]:
+    """Validated float32 with a batch axis added when x has `dims` - 1 dimensions."""
+    x = check_points(x, name, dims=(dims - 1, dims))
+    return (x[None], True) if x.dim() == dims - 1 else (x, False)
+
+
+def _check_window(model: LART, window: int) -> None:
+    if not isinstance(window, int) or window < 1:
+        raise InputError(f"window must be a positive number of frames, got {window!r}")
+    if model.config.temporal_embedding and window > model.config.max_frames:
+        raise InputError(f"window must be at most the model's max_frames={model.config.max_frames}, got {window}")
 
 
 def _window_starts(T: int, window: int, hop: int) -> list[int]:
@@ -53,7 +58,8 @@ def _window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
 
 @torch.no_grad()
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
-             overlap: int = 1, windows_per_pass: int = 1) -> torch.Tensor:
+             overlap: int = 1, windows_per_pass: int = 1,
+             scale: tuple[float, float] = HUMAN_SCALE) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, window by window.
 
     Windows of `window` frames step by `window - overlap`; where windows overlap the
@@ -66,16 +72,28 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     Args:
         driving: FloatTensor of shape (T, N1, 3) or (B, T, N1, 3), metres.
         target: FloatTensor of shape (N2, 3) or (B, N2, 3), metres.
+        scale: the model's size range; a mesh outside it is taken to be in other units
+            and rescaled by a power of ten with a ScaleWarning (lart_mini.validate).
 
     Returns:
-        FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), metres.
+        FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
+        on the target's bounding-box centre, in the target's units.
+
+    Raises:
+        InputError: a malformed, non-finite, empty or zero-extent input (the message
+            names the argument).
     """
     driving, single = _as_batch(driving, 4, "driving")
     target, _ = _as_batch(target, 3, "target")
+    _check_window(model, window)
     if not 0 <= overlap < window:
-        raise ValueError(f"overlap must be in [0, window), got overlap={overlap}, window={window}")
+        raise InputError(f"overlap must be in [0, window), got overlap={overlap}, window={window}")
+    if driving.shape[0] != target.shape[0]:
+        raise InputError(f"driving and target must have the same batch size, got shapes "
+                         f"{tuple(driving.shape)} and {tuple(target.shape)}")
+    d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
     device = next(model.parameters()).device
-    driving, target = centre(driving).to(device), centre(target).to(device)
+    driving, target = centre(driving * d_scale).to(device), centre(target * t_scale).to(device)
     B, T, N1 = driving.shape[:3]
     N2 = target.shape[1]
     length = min(window, T)  # every window has this length (the last is flush with the end)
@@ -96,36 +114,45 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             w = _window_weights(T, s, s + length, overlap).to(device)
             out[:, s:s + length] += w[None, :, None, None] * pred[:, j]
             weight[s:s + length] += w
-    return (out / weight[None, :, None, None])[0] if single else out / weight[None, :, None, None]
+    out = out / weight[None, :, None, None] / t_scale  # back in the target's own units
+    return out[0] if single else out
 
 
 @torch.no_grad()
 def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: torch.Tensor,
-                steps: int = 8) -> torch.Tensor:
+                steps: int = 8, scale: tuple[float, float] = HUMAN_SCALE) -> torch.Tensor:
     """In-between frames by latent interpolation (paper sec. 3.3): decode (1 - a) Z^1 + a Z^T.
 
     Args:
         start, end: FloatTensor of shape (N1, 3), the first and last driving frames, metres.
         target: FloatTensor of shape (N2, 3), metres.
         steps: number of output frames, alpha = 0 ... 1 inclusive.
+        scale: see `transfer`.
 
     Returns:
-        FloatTensor of shape (steps, N2, 3), metres.
+        FloatTensor of shape (steps, N2, 3), centred, in the target's units.
     """
-    start, _ = _as_batch(start, 3, "start")
-    end, _ = _as_batch(end, 3, "end")
-    target, _ = _as_batch(target, 3, "target")
+    start, end = check_points(start, "start"), check_points(end, "end")
+    target = check_points(target, "target")
+    if start.shape != end.shape:
+        raise InputError(f"start and end must be frames of one mesh (same vertices), got shapes "
+                         f"{tuple(start.shape)} and {tuple(end.shape)}")
+    if not isinstance(steps, int) or steps < 2:
+        raise InputError(f"steps must be an integer >= 2 (both end frames are included), got {steps!r}")
+    pair = torch.stack([start, end])                                  # (2, N1, 3)
+    d_scale, t_scale = scale_factor(pair, "start/end", scale), scale_factor(target, "target", scale)
     device = next(model.parameters()).device
-    driving = centre(torch.stack([start, end], dim=1)).to(device)   # (1, 2, N1, 3)
-    target = centre(target).to(device)
-    z = model.encode(driving, target)                                # (1, 2, N2, C)
+    driving = centre(pair[None] * d_scale).to(device)                 # (1, 2, N1, 3)
+    target = centre(target[None] * t_scale).to(device)                # (1, N2, 3)
+    z = model.encode(driving, target)                                 # (1, 2, N2, C)
     alpha = torch.linspace(0, 1, steps, device=device)[:, None, None]
-    z_mix = (1 - alpha) * z[0, 0] + alpha * z[0, 1]                  # (steps, N2, C)
-    return model.decode(z_mix[None], target)[0]
+    z_mix = (1 - alpha) * z[0, 0] + alpha * z[0, 1]                   # (steps, N2, C)
+    return model.decode(z_mix[None], target)[0] / t_scale
 
 
 @torch.no_grad()
-def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3) -> torch.Tensor:
+def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3,
+            scale: tuple[float, float] = HUMAN_SCALE) -> torch.Tensor:
     """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
 
     The model only reads the driving meshes through order-invariant pooled and attended
@@ -139,4 +166,6 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
     Returns:
         FloatTensor of shape (T, N2, 3), metres.
     """
-    return transfer(model, noisy, template, window=window)
+    noisy = check_points(noisy, "noisy", dims=(3,))
+    template = check_points(template, "template")
+    return transfer(model, noisy, template, window=window, scale=scale)

@@ -27,6 +27,7 @@ from .decoder import SPAdaINDecoder
 from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
 from .temporal import TemporalTransformer
+from .validate import InputError
 
 
 def _shape_str(x: torch.Tensor) -> str:
@@ -59,20 +60,23 @@ class LART(nn.Module):
 
     def _check_inputs(self, driving: torch.Tensor, target: torch.Tensor, frame_offset: int) -> None:
         if driving.dim() != 4 or driving.shape[-1] != 3:
-            raise ValueError(f"driving must have shape (B, T, N1, 3), got {_shape_str(driving)}")
+            raise InputError(f"driving must have shape (B, T, N1, 3), got {_shape_str(driving)}")
         if target.dim() != 3 or target.shape[-1] != 3:
-            raise ValueError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+            raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
         if driving.shape[0] != target.shape[0]:
-            raise ValueError(f"driving and target must have the same batch size B, got "
+            raise InputError(f"driving and target must have the same batch size B, got "
                              f"{_shape_str(driving)} and {_shape_str(target)}")
         if 0 in driving.shape or 0 in target.shape:
-            raise ValueError(f"empty input: driving {_shape_str(driving)}, "
+            raise InputError(f"empty input: driving {_shape_str(driving)}, "
                              f"target {_shape_str(target)}")
         if not (driving.is_floating_point() and target.is_floating_point()):
-            raise ValueError("driving and target must be floating point tensors")
+            raise InputError("driving and target must be floating point tensors")
+        for name, x in (("driving", driving), ("target", target)):
+            if not torch.isfinite(x).all():
+                raise InputError(f"{name} holds NaN or inf coordinates")
         T = driving.shape[1]
         if self.config.temporal_embedding and not 0 <= frame_offset <= self.config.max_frames - T:
-            raise ValueError(f"frame_offset + T must be within max_frames="
+            raise InputError(f"frame_offset + T must be within max_frames="
                              f"{self.config.max_frames}, got frame_offset={frame_offset}, T={T}")
 
     def encode(self, driving: torch.Tensor, target: torch.Tensor,
@@ -111,10 +115,10 @@ class LART(nn.Module):
         """
         C = self.config.channels
         if target.dim() != 3 or target.shape[-1] != 3:
-            raise ValueError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+            raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
         B, N2 = target.shape[:2]
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
-            raise ValueError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
+            raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
                              f"got {_shape_str(z)}")
         return self.decoder(z, target)
 
@@ -149,9 +153,9 @@ class LART(nn.Module):
             FloatTensor of shape (B, N2, N1); rows sum to 1.
         """
         if self.attention is None:
-            raise ValueError("correspondence needs config.use_attention=True")
+            raise InputError("correspondence needs config.use_attention=True")
         if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
-            raise ValueError(f"driving_frame must have shape (B, N1, 3), "
+            raise InputError(f"driving_frame must have shape (B, N1, 3), "
                              f"got {_shape_str(driving_frame)}")
         self._check_inputs(driving_frame[:, None], target, 0)
         return self.attention.weights(self.encoder(target), self.encoder(driving_frame))
