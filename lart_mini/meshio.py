@@ -1,7 +1,8 @@
 """Reading the learner's own meshes with trimesh: one file, or a folder of frames.
 
 Formats: OBJ, PLY, GLB / glTF, OFF, STL. Vertex order is kept as in the file (trimesh's
-`process=False`), so results line up with the user's mesh. What is done to a file is said:
+`process=False`), so results line up with the user's mesh; STL alone, which stores no
+shared vertices, has its coincident corners merged. What is done to a file is said:
 scenes are merged into one mesh (MeshWarning), vertices no face uses are dropped
 (MeshWarning), non-manifold edges are reported (MeshWarning); unreadable files, point
 clouds and empty meshes raise InputError naming the file.
@@ -56,6 +57,9 @@ def load_mesh(path: str | Path) -> Mesh:
         raise InputError(f"{path}: cannot read it as {path.suffix.lower()[1:].upper()} "
                          f"({type(err).__name__}: {str(err)[:200]})") from None
     meshes = [m for m in _triangle_meshes(loaded, path) if len(m.faces)]
+    if path.suffix.lower() == ".stl":  # STL stores every triangle's corners apart: share them
+        for m in meshes:
+            m.merge_vertices()
     if not meshes:
         raise InputError(f"{path}: holds no triangle mesh (a point cloud, lines or an empty scene?)")
     if len(meshes) > 1:

@@ -122,8 +122,8 @@ def scale_factor(x: torch.Tensor, name: str, scale: tuple[float, float] = HUMAN_
         return 1.0
     factor = 10.0 ** math.floor(math.log10(hi / size))  # size * factor in (hi / 10, hi]
     warnings.warn(f"{name} is {size:.4g} units across, outside the model's {lo}-{hi} m; treating it as "
-                  f"being in units of {1 / factor:g} m (scaled by {factor:g}; results come back in your units)",
-                  ScaleWarning, stacklevel=3)
+                  f"being in units of {factor:g} m (scaled by {factor:g}; results come back in your units)",
+                  ScaleWarning, stacklevel=4)  # past transfer and its no_grad wrapper
     return factor
 
 

@@ -140,14 +140,14 @@ def test_existing_run_is_not_overwritten_and_settings_must_match(tmp_path):
 
 def test_sliding_window_transfer_equals_one_forward_pass_when_it_fits():
     model = _tiny_model()
-    driving, target = torch.randn(3, 20, 3), torch.randn(25, 3)
+    driving, target = 0.3 * torch.randn(3, 20, 3), 0.3 * torch.randn(25, 3)  # human scale: no rescale
     expected = model(_centre(driving)[None], _centre(target)[None])[0]
     torch.testing.assert_close(transfer(model, driving, target, window=3), expected)
 
 
 def test_sliding_window_transfer_covers_long_sequences_and_blends_overlaps():
     model = _tiny_model()
-    driving, target = torch.randn(10, 20, 3), torch.randn(25, 3)
+    driving, target = 0.3 * torch.randn(10, 20, 3), 0.3 * torch.randn(25, 3)
     out = transfer(model, driving, target, window=3, overlap=1)
     assert out.shape == (10, 25, 3) and torch.isfinite(out).all()
     # with no overlap, each frame is exactly one window's output
@@ -159,7 +159,7 @@ def test_sliding_window_transfer_covers_long_sequences_and_blends_overlaps():
 
 def test_interpolation_end_points_are_the_decoded_frames():
     model = _tiny_model()
-    start, end, target = torch.randn(20, 3), torch.randn(20, 3), torch.randn(25, 3)
+    start, end, target = 0.3 * torch.randn(20, 3), 0.3 * torch.randn(20, 3), 0.3 * torch.randn(25, 3)
     frames = interpolate(model, start, end, target, steps=5)
     assert frames.shape == (5, 25, 3)
     both = model(_centre(torch.stack([start, end]))[None], _centre(target)[None])[0]
