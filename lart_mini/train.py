@@ -202,6 +202,8 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
                              f"resume it on as many (this is {world}), or the data shards would change")
         if rank == 0:
             _truncate_log(log_path, step)
+            for stale in out.glob(f"{ckpt_path.name}*.tmp"):  # a write cut short by the kill
+                stale.unlink()
     if rank == 0:
         out.mkdir(parents=True, exist_ok=True)
     phase1, phase2 = _datasets(tc)
