@@ -26,7 +26,8 @@ def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") 
 
 def _as_batch(x, dims: int, name: str) -> tuple[torch.Tensor, bool]:
     """Validated float32 with a batch axis added when x has `dims` - 1 dimensions."""
-    x = check_points(x, name, dims=(dims - 1, dims))
+    forms = {3: "(N, 3) or (B, N, 3)", 4: "(T, N, 3) or (B, T, N, 3)"}
+    x = check_points(x, name, dims=(dims - 1, dims), expected=forms[dims])
     return (x[None], True) if x.dim() == dims - 1 else (x, False)
 
 

@@ -48,12 +48,15 @@ def _as_array(x, name: str) -> np.ndarray:
     return arr
 
 
-def check_points(x, name: str, dims: tuple[int, ...] = (2,), min_vertices: int = 4) -> torch.Tensor:
+def check_points(x, name: str, dims: tuple[int, ...] = (2,), min_vertices: int = 4,
+                 expected: str | None = None) -> torch.Tensor:
     """Vertices as float32: last axis 3, a number of dimensions in `dims`, finite, >= min_vertices.
 
     Args:
         x: array-like of shape (N, 3) (dims 2), (T, N, 3) (dims 3) or (B, T, N, 3) (dims 4).
         name: the argument's name, for the message.
+        expected: the accepted shapes in words, e.g. "(N2, 3) or (B, N2, 3)"; derived from
+            `dims` when None.
 
     Returns:
         FloatTensor (float32) of the same shape, on the CPU unless x was a tensor elsewhere.
@@ -67,7 +70,7 @@ def check_points(x, name: str, dims: tuple[int, ...] = (2,), min_vertices: int =
                              "every frame of a sequence must have the same vertices")
     arr = _as_array(x, name)
     shapes = {2: "(N, 3)", 3: "(T, N, 3)", 4: "(B, T, N, 3)"}
-    expected = " or ".join(shapes.get(d, f"{d} dimensions") for d in dims)
+    expected = expected or " or ".join(shapes.get(d, f"{d} dimensions") for d in dims)
     if arr.ndim not in dims or arr.shape[-1] != 3:
         raise InputError(f"{name} must have shape {expected} (xyz last), got shape {tuple(arr.shape)}")
     if not (np.issubdtype(arr.dtype, np.floating)):
