@@ -6,6 +6,7 @@ triplets for motion transfer (`TripletConfig`, `make_triplet`, `TripletDataset`)
 Metres, Y up, facing +Z, left = +X.
 """
 from .dataset import SPLITS, Triplet, TripletConfig, TripletDataset, centre, make_triplet
+from .domains import DOMAINS, Domain, domain
 from .humanoid import RESOLUTIONS, humanoid
 from .motions import FAMILIES, FPS, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, frame_times, sample_motion
 from .pose import pose
@@ -15,7 +16,7 @@ from .skeleton import JOINT_NAMES, PARENTS, Skeleton
 from .template import Template
 
 __all__ = [
-    "SPLITS", "Triplet", "TripletConfig", "TripletDataset", "centre", "make_triplet",
+    "SPLITS", "Triplet", "TripletConfig", "TripletDataset", "centre", "make_triplet", "DOMAINS", "Domain", "domain",
     "RESOLUTIONS", "humanoid", "FAMILIES", "FPS", "SEEN_FAMILIES", "UNSEEN_FAMILIES", "Motion",
     "frame_times", "sample_motion", "pose", "render_grid", "DISTRIBUTION", "Shape", "sample_shape",
     "shaped_rest", "JOINT_NAMES", "PARENTS", "Skeleton", "Template",

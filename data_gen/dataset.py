@@ -25,12 +25,11 @@ import torch
 from torch.utils.data import Dataset
 
 from .atomic import atomic_open
-from .humanoid import humanoid
-from .motions import SEEN_FAMILIES, UNSEEN_FAMILIES, frame_times, sample_motion
-from .pose import pose
-from .shapes import sample_shape, shaped_rest
+from .domains import DOMAINS, domain
+from .motions import SEEN_FAMILIES, UNSEEN_FAMILIES, frame_times
 
-#: Split name -> (code in the seed sequence, motion families, default length).
+#: Split name -> (code in the seed sequence, the human's motion families, default length);
+#: other domains use their own seen / unseen families (`data_gen.domains`).
 SPLITS = {
     "train": (0, SEEN_FAMILIES, 100_000),
     "seen": (1, SEEN_FAMILIES, 128),
@@ -56,6 +55,7 @@ class TripletConfig:
         target_rest_prob: probability that the target is at rest (else a random pose).
         length: number of samples; None for the split's default.
         seed: base seed.
+        domain: "human", "quadruped" or "hand" (`data_gen.domains`).
     """
 
     split: str = "train"
@@ -68,8 +68,13 @@ class TripletConfig:
     target_rest_prob: float = 0.5
     length: int | None = None
     seed: int = 0
+    domain: str = "human"
 
     def __post_init__(self):
+        dom = domain(self.domain)  # raises for an unknown domain
+        for res in (self.driving_resolution, self.target_resolution):
+            if res not in dom.resolutions:
+                raise ValueError(f"resolution must be one of {dom.resolutions} for the {dom.name}, got {res!r}")
         if self.split not in SPLITS:
             raise ValueError(f"split must be one of {sorted(SPLITS)}, got {self.split!r}")
         if self.frames < 1 or self.frame_step < 1:
@@ -108,21 +113,21 @@ def centre(vertices: np.ndarray) -> np.ndarray:
     return vertices - (vertices.max(axis=-2, keepdims=True) + vertices.min(axis=-2, keepdims=True)) / 2
 
 
-def _train_pool(seed: int):
+def _train_pool(seed: int, dom):
     rng = np.random.default_rng([seed, _SHAPE_POOL_STREAM])
-    return [sample_shape(rng) for _ in range(TRAIN_IDENTITIES)]
+    return [dom.sample_shape(rng) for _ in range(TRAIN_IDENTITIES)]
 
 
 _POOLS: dict = {}
 
 
-def _shapes(rng, split: str, seed: int):
+def _shapes(rng, split: str, seed: int, dom):
     if split != "train":
-        return sample_shape(rng), sample_shape(rng)  # held out: fresh from their own stream
-    if seed not in _POOLS:
-        _POOLS[seed] = _train_pool(seed)
+        return dom.sample_shape(rng), dom.sample_shape(rng)  # held out: fresh from their own stream
+    if (dom.name, seed) not in _POOLS:
+        _POOLS[(dom.name, seed)] = _train_pool(seed, dom)
     a, b = rng.choice(TRAIN_IDENTITIES, size=2, replace=False)
-    return _POOLS[seed][a], _POOLS[seed][b]
+    return _POOLS[(dom.name, seed)][a], _POOLS[(dom.name, seed)][b]
 
 
 def _permute(vertices, faces, perm):
@@ -134,25 +139,30 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     """The sample `index` of a split (plain numpy API; see module docstring)."""
     if not 0 <= index < config.num_samples:
         raise IndexError(f"index {index} out of range for {config.num_samples} samples")
-    code, families, _ = SPLITS[config.split]
-    rng = np.random.default_rng([config.seed, code, index])
-    motion = sample_motion(rng, families)
+    dom = domain(config.domain)
+    code = SPLITS[config.split][0]
+    families = dom.unseen if config.split == "unseen" else dom.seen
+    # The domain joins the seed sequence only when it is not the human, so the human's
+    # samples stay what they were before other domains existed.
+    stream = [config.seed, code, index] + ([DOMAINS.index(dom.name)] if dom.name != "human" else [])
+    rng = np.random.default_rng(stream)
+    motion = dom.sample_motion(rng, families)
     start = float(rng.uniform(0.0, MAX_START))
     times = frame_times(config.frames, start, config.frame_step)
-    shape_a, shape_b = _shapes(rng, config.split, config.seed)
-    tmpl_d = humanoid(config.driving_resolution)
-    tmpl_t = humanoid(config.target_resolution)
+    shape_a, shape_b = _shapes(rng, config.split, config.seed, dom)
+    tmpl_d = dom.template(config.driving_resolution)
+    tmpl_t = dom.template(config.target_resolution)
     at_rest = rng.uniform() < config.target_rest_prob
     # The target's own pose always comes from the training families: what varies between
     # splits is the motion to transfer, not the target's pose.
-    target_motion = sample_motion(rng, SEEN_FAMILIES)
+    target_motion = dom.sample_motion(rng, dom.seen)
     target_time = float(rng.uniform(0.0, MAX_START))
-    driving = centre(pose(tmpl_d, shape_a, motion, times))
-    gt = centre(pose(tmpl_t, shape_b, motion, times))
+    driving = centre(dom.pose(tmpl_d, shape_a, motion, times))
+    gt = centre(dom.pose(tmpl_t, shape_b, motion, times))
     if at_rest:
-        target = centre(shaped_rest(tmpl_t, shape_b)[0])
+        target = centre(dom.shaped_rest(tmpl_t, shape_b)[0])
     else:
-        target = centre(pose(tmpl_t, shape_b, target_motion, [target_time])[0])
+        target = centre(dom.pose(tmpl_t, shape_b, target_motion, [target_time])[0])
     n1, n2 = tmpl_d.num_vertices, tmpl_t.num_vertices
     perm_d = rng.permutation(n1) if config.shuffle else np.arange(n1)
     perm_t = rng.permutation(n2) if config.shuffle else np.arange(n2)

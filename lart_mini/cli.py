@@ -73,7 +73,9 @@ def _evaluate(args) -> int:
 
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
-    rows = [evaluate(model, split, samples=args.samples, resolution=args.resolution) for split in args.splits]
+    body = (payload.get("train_config") or payload["metrics"].get("train_config") or {}).get("domain", "human")
+    rows = [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body)
+            for split in args.splits]
     print(f"checkpoint {path} (step {payload['step']})")
     print("| split | samples | PMD x 1e-4 | no-motion PMD x 1e-4 |\n|---|---|---|---|")
     for r in rows:
@@ -99,7 +101,8 @@ def _release(args) -> int:
     if out.exists() and not args.force:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     model, payload = load_model(run / "last.pt")
-    results = [evaluate(model, split, samples=args.samples) for split in ("seen", "unseen")]
+    body = (payload.get("train_config") or {}).get("domain", "human")
+    results = [evaluate(model, split, samples=args.samples, domain=body) for split in ("seen", "unseen")]
     metrics = {"elapsed_s": payload["metrics"].get("elapsed_s"), "train_config": payload.get("train_config"),
                "results": results}
     save_checkpoint(out, model, payload["step"], metrics)  # no optimiser state: a third of the size
@@ -135,15 +138,21 @@ def _read_driving(args):
     from .meshio import load_mesh, load_sequence
 
     if args.motion:
-        from data_gen import FAMILIES, Motion, humanoid, pose
-        from data_gen.motions import frame_times
-        from data_gen.shapes import Shape
+        import importlib
 
-        if args.motion not in FAMILIES:
-            raise ValueError(f"--motion must be one of {', '.join(sorted(FAMILIES))}, got {args.motion!r}")
-        template = humanoid("small")
-        motion = Motion(args.motion, {"amp": 1.0, "freq": FAMILIES[args.motion].__defaults__[1], "phase": 0.0, "side": 1})
-        return pose(template, Shape(), motion, frame_times(args.frames)).astype(np.float32), template.faces
+        from data_gen import domain
+        from data_gen.motions import frame_times
+
+        dom = domain(args.domain)
+        if args.motion not in dom.families:
+            raise ValueError(f"--motion must be one of {', '.join(sorted(dom.families))} for the {dom.name}, "
+                             f"got {args.motion!r}")
+        module = importlib.import_module("data_gen.motions" if dom.name == "human" else f"data_gen.{dom.name}")
+        family = module.FAMILIES[args.motion]
+        motion = module.Motion(args.motion, {"amp": 1.0, "freq": family.__defaults__[1], "phase": 0.0, "side": 1})
+        template = dom.template("small")
+        shape = dom.sample_shape(np.random.default_rng(0))  # a fixed body of the shape space
+        return dom.pose(template, shape, motion, frame_times(args.frames)).astype(np.float32), template.faces
     path = Path(args.driving)
     if path.is_dir():
         return load_sequence(path)
@@ -172,8 +181,11 @@ def _transfer(args) -> int:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     driving, _ = _read_driving(args)
     target = load_mesh(args.target)
-    model, _ = load_model(args.checkpoint or CHECKPOINTS / PRETRAINED)
-    frames = transfer(model, driving, target.vertices).numpy()
+    from data_gen import domain
+
+    default = CHECKPOINTS / (PRETRAINED if args.domain == "human" else f"{args.domain}_small.pt")
+    model, _ = load_model(args.checkpoint or default)
+    frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)
@@ -283,6 +295,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--driving", default=None, help="a folder of frames (OBJ/PLY/GLB/OFF/STL) or an animated .glb")
     tr.add_argument("--motion", default=None, help="or a built-in motion family, e.g. walk, kick")
     tr.add_argument("--frames", type=int, default=60, help="frames of the built-in motion (30 fps)")
+    tr.add_argument("--domain", default="human", choices=["human", "quadruped", "hand"],
+                    help="the kind of body: picks the built-in motions, the default checkpoint and the size range")
     tr.add_argument("--target", required=True, help="your mesh: OBJ, PLY, GLB/glTF, OFF or STL")
     tr.add_argument("--out", required=True, help="result.glb (animated), result.gif, or a folder for frame_*.obj")
     tr.add_argument("--checkpoint", default=None, help="default: the shipped lart_small")

@@ -19,13 +19,14 @@ from .model import LART
 def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3,
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
-             window: int | None = None) -> dict:
+             window: int | None = None, domain: str = "human") -> dict:
     """PMD (m^2) of `model` and of the no-motion baseline on the first `samples` of a split.
 
     Args:
         model: a LART (any variant), or None to score the no-motion baseline only.
         split: "seen" or "unseen" ("train" works too, for a training-set check).
         frames: T of each window.
+        domain: the body domain of the samples (data_gen.domains).
         window: feed the model `window` frames at a time without overlap (1 for a
             single-frame model); None feeds each T-frame sample whole.
 
@@ -34,7 +35,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     """
     ds = TripletDataset(TripletConfig(
         split=split, frames=frames, driving_resolution=resolution,
-        target_resolution=target_resolution or resolution, length=samples, noise=noise, seed=seed))
+        target_resolution=target_resolution or resolution, length=samples, noise=noise, seed=seed,
+        domain=domain))
     device = next(model.parameters()).device if model is not None else torch.device("cpu")
     if model is not None:
         model.eval()

@@ -43,6 +43,7 @@ class TrainConfig:
         frames: T per window; 1 is the single-frame ablation (no metric loss then).
         phase2_frame_step: frames skipped between window frames in phase 2 (30 fps).
         resolution: template resolution for driving and target. target_rest_prob: see TripletConfig.
+        domain: "human", "quadruped" or "hand" (data_gen.domains).
         seed: data and initialisation seed.
         log_every, checkpoint_every: in steps.
         device: "auto" (CUDA when present), "cpu" or "cuda".
@@ -58,6 +59,7 @@ class TrainConfig:
     phase2_frame_step: int = 4
     resolution: str = "small"
     target_rest_prob: float = 0.5
+    domain: str = "human"
     seed: int = 0
     log_every: int = 10
     checkpoint_every: int = 100
@@ -86,7 +88,8 @@ def pick_device(name: str = "auto") -> torch.device:
 
 def _datasets(tc: TrainConfig):
     base = TripletConfig(split="train", frames=tc.frames, driving_resolution=tc.resolution,
-                         target_resolution=tc.resolution, target_rest_prob=tc.target_rest_prob, seed=tc.seed)
+                         target_resolution=tc.resolution, target_rest_prob=tc.target_rest_prob, seed=tc.seed,
+                         domain=tc.domain)
     return TripletDataset(base), TripletDataset(replace(base, frame_step=tc.phase2_frame_step))
 
 
@@ -190,7 +193,9 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
     step, elapsed = 0, 0.0
     if resume and ckpt_path.exists():
         payload = read_checkpoint(ckpt_path, map_location=device)
-        if payload["config"] != model_config.to_dict() or payload["train_config"] != _jsonable(tc):
+        # Settings added since the run started count as their defaults.
+        saved = {**_jsonable(TrainConfig()), **payload["train_config"]}
+        if payload["config"] != model_config.to_dict() or saved != _jsonable(tc):
             raise ValueError(f"{ckpt_path} was trained with other settings; resume with the same config")
         model.load_state_dict(payload["model"])
         optim.load_state_dict(payload["optimizer"])

@@ -21,8 +21,11 @@ import warnings
 import numpy as np
 import torch
 
-#: Largest bounding-box side (metres) of the bodies the human model was trained on, with margin.
-HUMAN_SCALE = (0.3, 3.0)
+from data_gen.domains import domain
+
+#: Largest bounding-box side (metres) of the bodies the human model was trained on, with margin
+#: (each domain has its own: data_gen.domain(name).scale).
+HUMAN_SCALE = domain("human").scale
 #: Below this largest side (metres) a mesh is a point, not a shape.
 MIN_EXTENT = 1e-6
 
