@@ -52,3 +52,19 @@ def test_committed_domain_configs_train_and_evaluate(name, tmp_path):
     assert payload["train_config"]["domain"] == name
     r = evaluate(model, "unseen", samples=2, domain=name)
     assert np.isfinite(r["pmd"]) and r["no_motion_pmd"] > 0
+
+
+@pytest.mark.parametrize("name", ["quadruped", "hand"])
+def test_shipped_domain_checkpoints_load_on_the_cpu_and_beat_no_motion(name):
+    import json
+
+    from lart_mini.inference import CHECKPOINTS, load_pretrained
+
+    model = load_pretrained(f"{name}_small.pt")
+    assert next(model.parameters()).device.type == "cpu"
+    ev = json.loads((CHECKPOINTS / f"{name}_small.eval.json").read_text())
+    assert ev["train_config"]["domain"] == name
+    fresh = evaluate(model, "unseen", samples=4, domain=name)  # the file's numbers are reproducible in kind
+    assert fresh["pmd"] < fresh["no_motion_pmd"]
+    for r in ev["results"]:
+        assert r["pmd"] < r["no_motion_pmd"], r
