@@ -60,19 +60,25 @@ for (j, d), (axis, lim) in _LEFT_DOFS.items():
     DOFS[f"right_{j}.{d}"] = (np.asarray(_mirror_axis(axis), float), lim)
 
 
-def dofs_to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarray:
-    """Joint rotations (T, J, 3, 3) from DOF trajectories {"joint.dof": (T,) radians}.
+def compose_rotations(dofs: dict[str, np.ndarray], num_frames: int, table: dict, joint_index: dict,
+                      num_joints: int) -> np.ndarray:
+    """Joint rotations (T, J, 3, 3) from DOF trajectories {"joint.dof": (T,) radians}, for any skeleton.
 
-    A joint's DOFs compose in the order of `DOFS` (flexion last, so it acts on the
-    already abducted and twisted limb, as a rotation in the rest frame).
+    A joint's DOFs compose in the order of `table` ("joint.dof" -> (axis, limits)), flexion
+    last, so it acts on the already abducted and twisted limb, as a rotation in the rest frame.
     """
-    rot = np.tile(np.eye(3), (num_frames, len(JOINT_NAMES), 1, 1))
-    unknown = set(dofs) - set(DOFS)
+    rot = np.tile(np.eye(3), (num_frames, num_joints, 1, 1))
+    unknown = set(dofs) - set(table)
     if unknown:
-        raise KeyError(f"unknown DOFs {sorted(unknown)}; known: {sorted(DOFS)}")
-    for name, (axis, _) in DOFS.items():  # fixed order, whatever order the motion used
+        raise KeyError(f"unknown DOFs {sorted(unknown)}; known: {sorted(table)}")
+    for name, (axis, _) in table.items():  # fixed order, whatever order the motion used
         if name in dofs:
-            j = JOINT_INDEX[name.split(".")[0]]
+            j = joint_index[name.split(".")[0]]
             r = Rotation.from_rotvec(np.outer(np.broadcast_to(dofs[name], num_frames), axis)).as_matrix()
             rot[:, j] = r @ rot[:, j]
     return rot
+
+
+def dofs_to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarray:
+    """The human's joint rotations (T, J, 3, 3) from its DOF trajectories (see compose_rotations)."""
+    return compose_rotations(dofs, num_frames, DOFS, JOINT_INDEX, len(JOINT_NAMES))

@@ -20,12 +20,12 @@ Dimensions: T frames, N vertices, J = 16 joints.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from .motions import AMPLITUDE, FREQUENCY
+from . import motions
+from .dofs import compose_rotations
 from .sdf import Ellipsoid, RoundCone
 from .skeleton import Skeleton, forward_kinematics, linear_blend_skinning
 from .template import Resolution, Template, build_template
@@ -224,16 +224,8 @@ DOFS: dict[str, tuple[np.ndarray, tuple[float, float]]] = _dof_table()
 
 
 def dofs_to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarray:
-    """Joint rotations (T, J, 3, 3) from DOF trajectories {"joint.dof": (T,) radians}, in `DOFS` order."""
-    rot = np.tile(np.eye(3), (num_frames, len(JOINT_NAMES), 1, 1))
-    unknown = set(dofs) - set(DOFS)
-    if unknown:
-        raise KeyError(f"unknown DOFs {sorted(unknown)}; known: {sorted(DOFS)}")
-    for name, (axis, _) in DOFS.items():  # fixed order, whatever order the motion used
-        if name in dofs:
-            r = Rotation.from_rotvec(np.outer(np.broadcast_to(dofs[name], num_frames), axis)).as_matrix()
-            rot[:, J[name.split(".")[0]]] = r @ rot[:, J[name.split(".")[0]]]
-    return rot
+    """Joint rotations (T, J, 3, 3) from {"joint.dof": (T,) radians}, composed in `DOFS` order."""
+    return compose_rotations(dofs, num_frames, DOFS, J, len(JOINT_NAMES))
 
 
 # ---- motion families ------------------------------------------------------------------
@@ -348,32 +340,16 @@ SEEN_FAMILIES = ("fist", "point", "spread", "wave", "pinch", "tap")
 UNSEEN_FAMILIES = ("count", "grasp")
 
 
-@dataclass(frozen=True)
-class Motion:
-    """One sampled hand motion: a family and its parameters (amp x, freq Hz, phase rad, side +-1)."""
+class Motion(motions.Motion):
+    """One sampled hand motion: a family of this module's FAMILIES and its parameters (amp, freq Hz, phase rad, side +-1)."""
 
-    family: str
-    params: dict = field(default_factory=dict)
-
-    def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
-        """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
-        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[0]
-
-    def root_translation(self, times: np.ndarray) -> np.ndarray:
-        """Root (wrist) translation (T, 3), metres, for the mean hand length."""
-        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[1]
-
-    def rotations(self, times: np.ndarray) -> np.ndarray:
-        """Joint rotations (T, J, 3, 3) at times (T,) seconds."""
-        return dofs_to_rotations(self.dofs(times), len(times))
+    library = FAMILIES
+    to_rotations = staticmethod(dofs_to_rotations)
 
 
 def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
-    """A random motion from one of `families`: amplitude, speed, phase and side."""
-    family = families[rng.integers(len(families))]
-    return Motion(family, {"amp": float(rng.uniform(*AMPLITUDE)),
-                           "freq": float(FAMILIES[family].__defaults__[1] * rng.uniform(*FREQUENCY)),
-                           "phase": float(rng.uniform(0, 2 * np.pi)), "side": int(rng.choice([-1, 1]))})
+    """A random motion from one of `families`: amplitude, speed, phase and side (data_gen.motions)."""
+    return motions.sample_motion(rng, families, Motion)
 
 
 def pose(template: Template, shape: HandShape, motion: Motion, times) -> np.ndarray:

@@ -12,6 +12,7 @@ Dimensions: T frames, J joints.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -34,18 +35,22 @@ class Motion:
 
     family: str
     params: dict = field(default_factory=dict)
+    #: Family name -> function, and DOFs -> rotations: the human's here; the other domains
+    #: (data_gen.hand, data_gen.quadruped) subclass Motion with their own.
+    library: ClassVar[dict] = {}
+    to_rotations: ClassVar = staticmethod(dofs_to_rotations)
 
     def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
-        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[0]
+        return self.library[self.family](np.asarray(times, dtype=np.float64), **self.params)[0]
 
     def root_translation(self, times: np.ndarray) -> np.ndarray:
-        """Root (pelvis) translation (T, 3), metres."""
-        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[1]
+        """Root translation (T, 3), metres, for the domain's mean body (`pose` scales it)."""
+        return self.library[self.family](np.asarray(times, dtype=np.float64), **self.params)[1]
 
     def rotations(self, times: np.ndarray) -> np.ndarray:
         """Joint rotations (T, J, 3, 3) at times (T,) seconds."""
-        return dofs_to_rotations(self.dofs(times), len(times))
+        return self.to_rotations(self.dofs(times), len(times))
 
 
 def frame_times(num_frames: int, start: float = 0.0, step: int = 1) -> np.ndarray:
@@ -245,6 +250,7 @@ FAMILIES = {f.__name__: f for f in (
     walk, run, jumping_jacks, squat, wave, punch, arm_circles, twist, side_bend, lunge,
     kick, bow, jump,
 )}
+Motion.library = FAMILIES
 #: Families used for training (and tested on held-out parameter seeds).
 SEEN_FAMILIES = ("walk", "run", "jumping_jacks", "squat", "wave", "punch", "arm_circles",
                  "twist", "side_bend", "lunge")
@@ -256,14 +262,14 @@ AMPLITUDE = (0.6, 1.0)
 FREQUENCY = (0.8, 1.2)
 
 
-def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
-    """A random motion from one of `families`: amplitude, speed, phase and side."""
+def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES, motion: type = Motion) -> Motion:
+    """A random motion from one of `families` of `motion`'s library: amplitude, speed, phase and side."""
     family = families[rng.integers(len(families))]
-    default_freq = FAMILIES[family].__defaults__[1]
+    default_freq = motion.library[family].__defaults__[1]
     params = {
         "amp": float(rng.uniform(*AMPLITUDE)),
         "freq": float(default_freq * rng.uniform(*FREQUENCY)),
         "phase": float(rng.uniform(0, 2 * np.pi)),
         "side": int(rng.choice([-1, 1])),
     }
-    return Motion(family, params)
+    return motion(family, params)

@@ -17,13 +17,13 @@ Dimensions: T frames, N vertices, J = 25 joints.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .dofs import _mirror_axis
-from .motions import AMPLITUDE, FREQUENCY
+from . import motions
+from .dofs import _mirror_axis, compose_rotations
 from .sdf import Ellipsoid, RoundCone
 from .skeleton import Skeleton, forward_kinematics, linear_blend_skinning
 from .template import Resolution, Template, build_template
@@ -248,16 +248,7 @@ for (j, d), (axis, lim) in _LEFT_DOFS.items():
 
 def dofs_to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarray:
     """Joint rotations (T, J, 3, 3) from {"joint.dof": (T,) radians}, composed in `DOFS` order."""
-    unknown = set(dofs) - set(DOFS)
-    if unknown:
-        raise KeyError(f"unknown DOFs {sorted(unknown)}; known: {sorted(DOFS)}")
-    rot = np.tile(np.eye(3), (num_frames, len(JOINT_NAMES), 1, 1))
-    for name, (axis, _) in DOFS.items():  # fixed order, whatever order the motion used
-        if name in dofs:
-            r = Rotation.from_rotvec(np.outer(np.broadcast_to(dofs[name], num_frames), axis)).as_matrix()
-            j = _J[name.split(".")[0]]
-            rot[:, j] = r @ rot[:, j]
-    return rot
+    return compose_rotations(dofs, num_frames, DOFS, _J, len(JOINT_NAMES))
 
 
 # ---- motion families --------------------------------------------------------------------
@@ -350,33 +341,16 @@ SEEN_FAMILIES = ("walk", "trot", "sit", "tail_wag")
 UNSEEN_FAMILIES = ("gallop", "head_turn")
 
 
-@dataclass(frozen=True)
-class Motion:
-    """One sampled motion: a family and its parameters (amp, freq Hz, phase rad, side +-1)."""
+class Motion(motions.Motion):
+    """One sampled quadruped motion: a family of this module's FAMILIES and its parameters (amp, freq Hz, phase rad, side +-1)."""
 
-    family: str
-    params: dict = field(default_factory=dict)
-
-    def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
-        """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
-        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[0]
-
-    def root_translation(self, times: np.ndarray) -> np.ndarray:
-        """Root (pelvis) translation (T, 3), metres, for the mean animal (`pose` scales it)."""
-        return FAMILIES[self.family](np.asarray(times, dtype=np.float64), **self.params)[1]
-
-    def rotations(self, times: np.ndarray) -> np.ndarray:
-        """Joint rotations (T, J, 3, 3) at times (T,) seconds."""
-        return dofs_to_rotations(self.dofs(times), len(np.atleast_1d(times)))
+    library = FAMILIES
+    to_rotations = staticmethod(dofs_to_rotations)
 
 
 def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
-    """A random motion from one of `families`: amplitude, speed, phase and side."""
-    family = families[rng.integers(len(families))]
-    params = {"amp": float(rng.uniform(*AMPLITUDE)),
-              "freq": float(FAMILIES[family].__defaults__[1] * rng.uniform(*FREQUENCY)),
-              "phase": float(rng.uniform(0, 2 * np.pi)), "side": int(rng.choice([-1, 1]))}
-    return Motion(family, params)
+    """A random motion from one of `families`: amplitude, speed, phase and side (data_gen.motions)."""
+    return motions.sample_motion(rng, families, Motion)
 
 
 def pose(template: Template, shape: QuadrupedShape, motion: Motion, times) -> np.ndarray:
