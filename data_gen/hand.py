@@ -27,6 +27,7 @@ import numpy as np
 from . import motions
 from .dofs import compose_rotations
 from .sdf import Ellipsoid, RoundCone
+from .shapes import scale_bones, truncated_normal
 from .skeleton import Skeleton, forward_kinematics, linear_blend_skinning
 from .template import Resolution, Template, build_template
 
@@ -149,13 +150,7 @@ class HandShape:
 
 def sample_shape(rng: np.random.Generator) -> HandShape:
     """One shape from the documented distribution (module docstring)."""
-    values = {}
-    for name, (mean, sd) in DISTRIBUTION.items():
-        z = rng.standard_normal()
-        while abs(z) > TRUNCATION:  # rejection keeps the truncated normal exact
-            z = rng.standard_normal()
-        values[name] = mean + sd * z
-    return HandShape(**values)
+    return HandShape(**truncated_normal(rng, DISTRIBUTION, TRUNCATION))
 
 
 def _bone_scales(skeleton: Skeleton, shape: HandShape) -> np.ndarray:
@@ -173,13 +168,8 @@ def _bone_scales(skeleton: Skeleton, shape: HandShape) -> np.ndarray:
 
 def shaped_rest(template: Template, shape: HandShape) -> tuple[np.ndarray, Skeleton]:
     """The shaped rest mesh (N, 3) float64 metres, wrist at the origin, and its Skeleton (J, 3)."""
-    sk, rest, scales = template.skeleton, template.skeleton.rest_joints, _bone_scales(template.skeleton, shape)
-    joints = np.empty_like(rest)
-    for i, p in enumerate(sk.parents):  # re-solve the rest joints down the tree
-        joints[i] = rest[i] if p < 0 else joints[p] + scales[p] @ (rest[i] - rest[p])
-    # v' = sum_j w_j (J'_j + S_j (v - J_j)): each bone carries and scales its part.
-    local = template.vertices[:, None, :] - rest[None]
-    verts = np.einsum("nj,nja->na", template.weights, joints[None] + np.einsum("jab,njb->nja", scales, local))
+    sk = template.skeleton
+    verts, joints = scale_bones(template, _bone_scales(sk, shape))
     # Then scale the whole hand about the wrist to the sampled length (to the highest tip).
     wrist = joints[J["wrist"]]
     k = shape.hand_length / (verts[:, 1].max() - wrist[1])

@@ -25,6 +25,7 @@ from scipy.spatial.transform import Rotation
 from . import motions
 from .dofs import _mirror_axis, compose_rotations
 from .sdf import Ellipsoid, RoundCone
+from .shapes import scale_bones, truncated_normal
 from .skeleton import Skeleton, forward_kinematics, linear_blend_skinning
 from .template import Resolution, Template, build_template
 
@@ -152,13 +153,7 @@ class QuadrupedShape:
 
 def sample_shape(rng: np.random.Generator) -> QuadrupedShape:
     """One shape from the documented distribution (module docstring)."""
-    values = {}
-    for name, (mean, sd) in DISTRIBUTION.items():
-        z = rng.standard_normal()
-        while abs(z) > TRUNCATION:  # rejection keeps the truncated normal exact
-            z = rng.standard_normal()
-        values[name] = mean + sd * z
-    return QuadrupedShape(**values)
+    return QuadrupedShape(**truncated_normal(rng, DISTRIBUTION, TRUNCATION))
 
 
 def _bone_scales(skeleton: Skeleton, s: QuadrupedShape) -> np.ndarray:
@@ -196,14 +191,7 @@ def shaped_rest(template: Template, shape: QuadrupedShape) -> tuple[np.ndarray, 
         skeleton: the same joint tree with the shape's rest joints (J, 3).
     """
     sk = template.skeleton
-    rest = sk.rest_joints
-    scales = _bone_scales(sk, shape)
-    joints = np.empty_like(rest)
-    for i, p in enumerate(sk.parents):  # re-solve the rest joints down the tree
-        joints[i] = rest[i] if p < 0 else joints[p] + scales[p] @ (rest[i] - rest[p])
-    # v' = sum_j w_j (J'_j + S_j (v - J_j)): each bone carries and scales its part.
-    local = template.vertices[:, None, :] - rest[None]
-    verts = np.einsum("nj,nja->na", template.weights, joints[None] + np.einsum("jab,njb->nja", scales, local))
+    verts, joints = scale_bones(template, _bone_scales(sk, shape))
     # Scale the whole animal to its withers height (top of the ribcage), paws on the floor.
     floor = verts[:, 1].min()
     withers = joints[_J["chest"], 1] + shape.girth * _WITHERS_TOP

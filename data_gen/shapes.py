@@ -64,14 +64,20 @@ class Shape:
         return asdict(self)
 
 
-def sample_shape(rng: np.random.Generator) -> Shape:
-    """One shape from the documented distribution (module docstring)."""
+def truncated_normal(rng: np.random.Generator, distribution: dict, truncation: float = TRUNCATION) -> dict:
+    """{name: mean + sd * z} for each (mean, sd) of `distribution`, z ~ N(0, 1) truncated to +-truncation."""
     values = {}
-    for name, (mean, sd) in DISTRIBUTION.items():
+    for name, (mean, sd) in distribution.items():
         z = rng.standard_normal()
-        while abs(z) > TRUNCATION:  # rejection keeps the truncated normal exact
+        while abs(z) > truncation:  # rejection keeps the truncated normal exact
             z = rng.standard_normal()
         values[name] = mean + sd * z
+    return values
+
+
+def sample_shape(rng: np.random.Generator) -> Shape:
+    """One shape from the documented distribution (module docstring)."""
+    values = truncated_normal(rng, DISTRIBUTION)
     values["belly"] = max(values["belly"], 0.0)
     return Shape(**values)
 
@@ -107,6 +113,23 @@ def _bone_scales(skeleton: Skeleton, shape: Shape) -> np.ndarray:
     return scales
 
 
+def scale_bones(template: Template, scales: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Apply per-joint scale matrices (J, 3, 3) to a template's rest mesh (any domain).
+
+    Returns:
+        vertices (N, 3) and rest joints (J, 3), metres: the joints re-solved down the tree,
+        and v' = sum_j w_j (J'_j + S_j (v - J_j)), so each bone carries and scales its part.
+    """
+    sk = template.skeleton
+    rest = sk.rest_joints
+    joints = np.empty_like(rest)
+    for i, p in enumerate(sk.parents):  # re-solve the rest joints down the tree
+        joints[i] = rest[i] if p < 0 else joints[p] + scales[p] @ (rest[i] - rest[p])
+    local = template.vertices[:, None, :] - rest[None]                      # (N, J, 3)
+    per_bone = joints[None] + np.einsum("jab,njb->nja", scales, local)      # (N, J, 3)
+    return np.einsum("nj,nja->na", template.weights, per_bone), joints
+
+
 def shaped_rest(template: Template, shape: Shape) -> tuple[np.ndarray, Skeleton]:
     """The template's rest mesh and skeleton with a shape applied.
 
@@ -115,15 +138,7 @@ def shaped_rest(template: Template, shape: Shape) -> tuple[np.ndarray, Skeleton]
         skeleton: the same joint tree with the shape's rest joints (J, 3).
     """
     sk = template.skeleton
-    rest = sk.rest_joints
-    scales = _bone_scales(sk, shape)
-    joints = np.empty_like(rest)
-    for i, p in enumerate(sk.parents):  # re-solve the rest joints down the tree
-        joints[i] = rest[i] if p < 0 else joints[p] + scales[p] @ (rest[i] - rest[p])
-    # v' = sum_j w_j (J'_j + S_j (v - J_j)): each bone carries and scales its part.
-    local = template.vertices[:, None, :] - rest[None]                      # (N, J, 3)
-    per_bone = joints[None] + np.einsum("jab,njb->nja", scales, local)      # (N, J, 3)
-    verts = np.einsum("nj,nja->na", template.weights, per_bone)
+    verts, joints = scale_bones(template, _bone_scales(sk, shape))
     # Belly: a forward bulge over the abdomen, fading to nothing at the sides and back.
     navel = joints[J["spine1"]]
     rel = verts - navel
