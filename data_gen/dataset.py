@@ -26,6 +26,7 @@ from torch.utils.data import Dataset
 
 from .atomic import atomic_open
 from .domains import DOMAINS, domain
+from .explore import EXPLORE
 from .motions import SEEN_FAMILIES, UNSEEN_FAMILIES, frame_times
 
 #: Split name -> (code in the seed sequence, the human's motion families, default length);
@@ -56,6 +57,9 @@ class TripletConfig:
         length: number of samples; None for the split's default.
         seed: base seed.
         domain: "human", "quadruped" or "hand" (`data_gen.domains`).
+        explore_prob: train split only: the fraction of samples whose motion (and target
+            pose) is an exploring motion that sweeps every DOF's range (`data_gen.explore`)
+            instead of a seen family. 0 keeps the samples exactly as before it existed.
     """
 
     split: str = "train"
@@ -69,6 +73,7 @@ class TripletConfig:
     length: int | None = None
     seed: int = 0
     domain: str = "human"
+    explore_prob: float = 0.0
 
     def __post_init__(self):
         dom = domain(self.domain)  # raises for an unknown domain
@@ -81,6 +86,11 @@ class TripletConfig:
             raise ValueError(f"frames and frame_step must be >= 1, got {self.frames}, {self.frame_step}")
         if self.noise < 0:
             raise ValueError(f"noise must be >= 0 metres, got {self.noise}")
+        if not 0.0 <= self.explore_prob <= 1.0:
+            raise ValueError(f"explore_prob must be within [0, 1], got {self.explore_prob}")
+        if self.explore_prob > 0 and self.split != "train":
+            # the test splits measure the named families; exploring motions are for training only
+            raise ValueError(f"explore_prob applies to the train split only, got split={self.split!r}")
 
     @property
     def num_samples(self) -> int:
@@ -146,6 +156,9 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     # samples stay what they were before other domains existed.
     stream = [config.seed, code, index] + ([DOMAINS.index(dom.name)] if dom.name != "human" else [])
     rng = np.random.default_rng(stream)
+    # Drawn only when asked for, so samples without exploring motions keep their old streams.
+    if config.explore_prob > 0 and rng.uniform() < config.explore_prob:
+        families = (EXPLORE,)
     motion = dom.sample_motion(rng, families)
     start = float(rng.uniform(0.0, MAX_START))
     times = frame_times(config.frames, start, config.frame_step)
@@ -153,9 +166,9 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     tmpl_d = dom.template(config.driving_resolution)
     tmpl_t = dom.template(config.target_resolution)
     at_rest = rng.uniform() < config.target_rest_prob
-    # The target's own pose always comes from the training families: what varies between
-    # splits is the motion to transfer, not the target's pose.
-    target_motion = dom.sample_motion(rng, dom.seen)
+    # The target's own pose always comes from the training families (exploring ones when the
+    # driving motion explores): what varies between splits is the motion to transfer.
+    target_motion = dom.sample_motion(rng, (EXPLORE,) if families == (EXPLORE,) else dom.seen)
     target_time = float(rng.uniform(0.0, MAX_START))
     driving = centre(dom.pose(tmpl_d, shape_a, motion, times))
     gt = centre(dom.pose(tmpl_t, shape_b, motion, times))
@@ -219,7 +232,11 @@ class TripletDataset(Dataset):
         return trip
 
     def __getitem__(self, index: int) -> dict:
-        t = self.triplet(index)
+        return self.tensors(self.triplet(index))
+
+    @staticmethod
+    def tensors(t: Triplet) -> dict:
+        """A triplet as the dict of float32 / int64 tensors that items are (see the class)."""
         f32 = lambda a: torch.from_numpy(np.ascontiguousarray(a, dtype=np.float32))  # noqa: E731
         return {
             "driving": f32(t.driving), "target": f32(t.target), "ground_truth": f32(t.ground_truth),

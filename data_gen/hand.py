@@ -335,6 +335,7 @@ class Motion(motions.Motion):
 
     library = FAMILIES
     to_rotations = staticmethod(dofs_to_rotations)
+    dof_table = DOFS
 
 
 def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:

@@ -17,6 +17,7 @@ from typing import ClassVar
 import numpy as np
 
 from .dofs import DOFS, dofs_to_rotations
+from .explore import EXPLORE, explore_dofs, sample_explore
 
 FPS = 30.0
 
@@ -39,14 +40,22 @@ class Motion:
     #: (data_gen.hand, data_gen.quadruped) subclass Motion with their own.
     library: ClassVar[dict] = {}
     to_rotations: ClassVar = staticmethod(dofs_to_rotations)
+    #: "joint.dof" -> (axis, (low, high) radians): what an exploring motion (data_gen.explore) moves.
+    dof_table: ClassVar[dict] = DOFS
 
     def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
-        return self.library[self.family](np.asarray(times, dtype=np.float64), **self.params)[0]
+        times = np.asarray(times, dtype=np.float64)
+        if self.family == EXPLORE:
+            return explore_dofs(times, self.dof_table, **self.params)
+        return self.library[self.family](times, **self.params)[0]
 
     def root_translation(self, times: np.ndarray) -> np.ndarray:
         """Root translation (T, 3), metres, for the domain's mean body (`pose` scales it)."""
-        return self.library[self.family](np.asarray(times, dtype=np.float64), **self.params)[1]
+        times = np.asarray(times, dtype=np.float64)
+        if self.family == EXPLORE:  # on the spot; the meshes are centred anyway
+            return np.zeros((len(times), 3))
+        return self.library[self.family](times, **self.params)[1]
 
     def rotations(self, times: np.ndarray) -> np.ndarray:
         """Joint rotations (T, J, 3, 3) at times (T,) seconds."""
@@ -263,8 +272,13 @@ FREQUENCY = (0.8, 1.2)
 
 
 def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES, motion: type = Motion) -> Motion:
-    """A random motion from one of `families` of `motion`'s library: amplitude, speed, phase and side."""
+    """A random motion from one of `families` of `motion`'s library: amplitude, speed, phase and side.
+
+    `families` = (EXPLORE,) draws a training-only exploring motion instead (data_gen.explore).
+    """
     family = families[rng.integers(len(families))]
+    if family == EXPLORE:
+        return sample_explore(rng, motion)
     default_freq = motion.library[family].__defaults__[1]
     params = {
         "amp": float(rng.uniform(*AMPLITUDE)),

@@ -1,0 +1,91 @@
+"""A training-only motion source that sweeps the whole pose space: smooth random DOF trajectories.
+
+The named families (`motions.FAMILIES` and each domain's) are a small library of movements;
+held-out families (the human's bow flexes the pelvis to 0.8 rad, kick takes the ankle to
+-0.5) leave the poses the seen families make, and a model trained on those alone is asked
+to extrapolate. NPT trained on random SMPL poses for this reason. Here a motion of the
+"explore" family moves a random half of the domain's degrees of freedom, each on its own
+sum of three low-frequency sinusoids around a random centre, with a random reach of up to
+the DOF's whole anatomical range, clipped to that range. So every angle of every DOF, and
+combinations no family makes, appear in training, while no named unseen family does.
+
+`TripletConfig(explore_prob=p)` mixes it into the train split (p of the samples).
+
+Dimensions: T frames.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: The family name of an exploring motion (no domain's FAMILIES holds it: it is no test split).
+EXPLORE = "explore"
+ACTIVE = 0.5               # probability that a DOF moves in a motion (else it stays at 0, rest)
+FREQUENCY = (0.15, 0.9)    # Hz; the seen families lie in 0.3-1.6 Hz
+HARMONICS = 3
+
+
+def explore_dofs(t: np.ndarray, table: dict, seed: int) -> dict[str, np.ndarray]:
+    """DOF trajectories {"joint.dof": (T,) radians} at times t (T,) seconds, a pure function of `seed`.
+
+    Args:
+        t: times (T,), seconds.
+        table: the domain's DOF table, "joint.dof" -> (axis, (low, high) radians).
+        seed: the motion's seed (its only parameter).
+    """
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, (_, (lo, hi)) in table.items():  # the table's fixed order: the same draws every call
+        moves = rng.uniform() < ACTIVE
+        freq = rng.uniform(*FREQUENCY, size=HARMONICS)
+        phase = rng.uniform(0.0, 2 * np.pi, size=HARMONICS)
+        weight = rng.uniform(0.2, 1.0, size=HARMONICS)
+        centre = rng.uniform(lo, hi)
+        reach = rng.uniform(0.0, 1.0) * (hi - lo)
+        if not moves:
+            continue
+        wave = np.sin(2 * np.pi * freq[:, None] * t[None] + phase[:, None])  # (HARMONICS, T)
+        x = (weight[:, None] * wave).sum(axis=0) / weight.sum()  # (T,) within [-1, 1]
+        # Clipping holds the limit for a while: the range's ends are reached often, not only
+        # at the peak of a rare sample.
+        out[name] = np.clip(centre + reach * x, lo, hi)
+    return out
+
+
+def sample_explore(rng: np.random.Generator, motion: type):
+    """An exploring motion of `motion`'s domain (a `motions.Motion` subclass with a `dof_table`)."""
+    return motion(EXPLORE, {"seed": int(rng.integers(2**31))})
+
+
+def dof_ranges(motions_: list, times: np.ndarray) -> dict[str, tuple[float, float]]:
+    """{"joint.dof": (min, max) radians} over `motions_` at `times` (T,) seconds; DOFs never moved count as 0."""
+    lo: dict[str, float] = {}
+    hi: dict[str, float] = {}
+    for m in motions_:
+        for name, values in m.dofs(times).items():
+            values = np.broadcast_to(values, times.shape)
+            lo[name] = min(lo.get(name, 0.0), float(values.min()))
+            hi[name] = max(hi.get(name, 0.0), float(values.max()))
+    return {name: (lo[name], hi[name]) for name in lo}
+
+
+def coverage_table(domain_name: str = "human", samples: int = 200, seed: int = 0) -> list[dict]:
+    """Per DOF: the range of the unseen families, of the seen families, and of training (seen + explore).
+
+    Each of `samples` motions is evaluated over 4 s at 10 fps (the window starts of
+    `data_gen.dataset` lie in [0, 4) s). Returns rows {"dof", "unseen", "seen", "train"},
+    each a (min, max) in radians (0 where nothing moves that DOF), in the DOF table's order.
+    """
+    from .domains import domain
+
+    dom = domain(domain_name)
+    rng = np.random.default_rng(seed)
+    times = np.arange(0.0, 4.5, 0.1)
+    draw = lambda families: [dom.sample_motion(rng, families) for _ in range(samples)]  # noqa: E731
+    unseen, seen, explore = (dof_ranges(draw(f), times) for f in (dom.unseen, dom.seen, (EXPLORE,)))
+    table = draw((EXPLORE,))[0].dof_table
+    rows = []
+    for name in table:
+        s, e = seen.get(name, (0.0, 0.0)), explore.get(name, (0.0, 0.0))
+        rows.append({"dof": name, "unseen": unseen.get(name, (0.0, 0.0)), "seen": s,
+                     "train": (min(s[0], e[0]), max(s[1], e[1]))})
+    return rows

@@ -1,0 +1,84 @@
+"""Exploring motions (training only): they cover every DOF's range, stay smooth and in limits,
+keep ground truth exact, and never reach the test splits."""
+import numpy as np
+import pytest
+
+from data_gen import TripletConfig, domain, make_triplet
+from data_gen.dataset import centre
+from data_gen.explore import EXPLORE, coverage_table
+from data_gen.motions import frame_times
+
+TIMES = frame_times(240)  # 8 s at 30 fps
+
+
+@pytest.mark.parametrize("name", ["human", "hand", "quadruped"])
+def test_training_range_contains_every_unseen_range(name):
+    rows = coverage_table(name, samples=150)
+    assert len(rows) == len(domain(name).sample_motion(np.random.default_rng(0), (EXPLORE,)).dof_table)
+    for row in rows:
+        (u_lo, u_hi), (t_lo, t_hi) = row["unseen"], row["train"]
+        assert t_lo <= u_lo + 1e-9 and t_hi >= u_hi - 1e-9, row
+    # The seen families alone do not cover the unseen ones: the reason exploring motions exist.
+    if name == "human":
+        gaps = [r["dof"] for r in rows if r["seen"][0] > r["unseen"][0] + 1e-9 or r["seen"][1] < r["unseen"][1] - 1e-9]
+        assert {"pelvis.flex", "neck.flex", "spine2.flex"} <= set(gaps), gaps
+
+
+@pytest.mark.parametrize("name", ["human", "hand", "quadruped"])
+def test_exploring_motions_reach_each_dof_limit_and_stay_smooth(name):
+    dom = domain(name)
+    rng = np.random.default_rng(3)
+    motions = [dom.sample_motion(rng, (EXPLORE,)) for _ in range(150)]
+    table = motions[0].dof_table
+    lo = {k: np.inf for k in table}
+    hi = {k: -np.inf for k in table}
+    for m in motions:
+        for k, v in m.dofs(TIMES).items():
+            low, high = table[k][1]
+            assert v.min() >= low - 1e-12 and v.max() <= high + 1e-12, k
+            # smooth at 30 fps: the fastest harmonic (0.9 Hz) at full reach moves < 0.6 rad/frame
+            assert np.abs(np.diff(v)).max() < 0.2 * (high - low) + 1e-9, k
+            lo[k], hi[k] = min(lo[k], v.min()), max(hi[k], v.max())
+        assert not m.root_translation(TIMES).any()
+    for k, (_, (low, high)) in table.items():
+        assert lo[k] == pytest.approx(low) and hi[k] == pytest.approx(high), k  # clipping reaches both ends
+
+
+def test_exploring_motion_is_a_pure_function_of_its_seed():
+    dom = domain("human")
+    a = dom.sample_motion(np.random.default_rng(5), (EXPLORE,))
+    b = dom.sample_motion(np.random.default_rng(5), (EXPLORE,))
+    assert a == b
+    da, db = a.dofs(TIMES), b.dofs(TIMES)
+    assert da.keys() == db.keys() and all(np.array_equal(da[k], db[k]) for k in da)
+
+
+@pytest.mark.parametrize("name", ["human", "hand", "quadruped"])
+def test_explore_prob_mixes_training_samples_and_keeps_ground_truth_exact(name):
+    dom = domain(name)
+    config = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain=name)
+    families = [make_triplet(config, i).info["family"] for i in range(40)]
+    share = families.count(EXPLORE) / len(families)
+    assert 0.25 < share < 0.75, share
+    assert set(families) - {EXPLORE} <= set(dom.seen)
+    # ground truth is the target's shape posed with the driving motion, exactly
+    i = families.index(EXPLORE)
+    trip = make_triplet(config, i)
+    shape_b = type(dom.sample_shape(np.random.default_rng(0)))(**trip.info["target_shape"])
+    motion = dom.sample_motion(np.random.default_rng(0), (EXPLORE,))
+    motion = type(motion)(EXPLORE, trip.info["params"])
+    times = frame_times(config.frames, trip.info["start"], config.frame_step)
+    expected = centre(dom.pose(dom.template("small"), shape_b, motion, times))
+    np.testing.assert_array_equal(trip.ground_truth, expected)
+
+
+def test_explore_prob_zero_leaves_samples_unchanged_and_test_splits_refuse_it():
+    a = make_triplet(TripletConfig(split="train"), 7)
+    b = make_triplet(TripletConfig(split="train", explore_prob=0.0), 7)
+    np.testing.assert_array_equal(a.ground_truth, b.ground_truth)
+    assert make_triplet(TripletConfig(split="train", explore_prob=1.0), 7).info["family"] == EXPLORE
+    for split in ("seen", "unseen"):
+        with pytest.raises(ValueError, match="train split only"):
+            TripletConfig(split=split, explore_prob=0.5)
+    with pytest.raises(ValueError, match="within"):
+        TripletConfig(explore_prob=1.5)
