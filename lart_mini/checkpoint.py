@@ -62,9 +62,18 @@ def read_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
     return payload
 
 
+def config_of(payload: dict) -> LARTConfig:
+    """The model config a checkpoint was trained with.
+
+    Checkpoints written before `LARTConfig.norm_weights` existed were trained with plain
+    vertex averages in their norms, so a missing field means "vertex", not today's default.
+    """
+    return LARTConfig.from_dict({"norm_weights": "vertex", **payload["config"]})
+
+
 def load_model(path: str | Path, map_location: str | torch.device = "cpu") -> tuple[LART, dict]:
     """Rebuild the model from a checkpoint's config and weights; returns (model in eval mode, payload)."""
     payload = read_checkpoint(path, map_location)
-    model = LART(LARTConfig.from_dict(payload["config"]))
+    model = LART(config_of(payload))
     model.load_state_dict(payload["model"])
     return model.to(map_location).eval(), payload

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 OUTPUTS = ("offset", "absolute")
+NORM_WEIGHTS = ("density", "vertex")
 
 
 @dataclass
@@ -39,6 +40,11 @@ class LARTConfig:
             is silent). Off: each frame's code is used as is.
         temporal_embedding: add the learned temporal embedding (paper 3.1).
         output: "offset" (output = target + head(x)) or "absolute" (NPT's 2 * tanh).
+        norm_weights: how the instance norms (encoder, SPAdaIN) average over a mesh:
+            "density" weights each vertex by its estimated share of the surface
+            (`lart_mini.density`), so the result depends on the surface, not on how densely
+            it was meshed; "vertex" is NPT's plain vertex average (checkpoints written
+            before this flag existed load with it).
 
     Cost bounds (paper silent; DESIGN "cost facts"):
         attention_chunk: queries processed at once, so at most
@@ -49,6 +55,8 @@ class LARTConfig:
 
     Loss weights (relative to the reconstruction loss, weight 1):
         edge_weight: NPT / 3D-CoreNet use 5e-4.
+        laplacian_weight: the Laplacian-coordinate loss against ground truth (our addition:
+            it keeps the surface smooth where PMD does not look; `losses.laplacian_loss`).
         metric_weight: latent metric regularisation (paper eq. 3-4); our default,
             not a number from the paper.
         metric_vertices: S, vertices sampled per step for the S x S distance matrices.
@@ -67,9 +75,11 @@ class LARTConfig:
     use_temporal: bool = True
     temporal_embedding: bool = True
     output: str = "offset"
+    norm_weights: str = "density"
     attention_chunk: int = 1024
     max_keys: int = 256
     edge_weight: float = 5e-4
+    laplacian_weight: float = 0.0
     metric_weight: float = 1e-3
     metric_vertices: int = 256
 
@@ -91,6 +101,8 @@ class LARTConfig:
             raise ValueError("decoder_widths must hold at least one width (or be None)")
         if self.output not in OUTPUTS:
             raise ValueError(f"output must be one of {OUTPUTS}, got {self.output!r}")
+        if self.norm_weights not in NORM_WEIGHTS:
+            raise ValueError(f"norm_weights must be one of {NORM_WEIGHTS}, got {self.norm_weights!r}")
         if self.use_temporal and self.channels % self.temporal_heads:
             raise ValueError(f"channels ({self.channels}) must be divisible by "
                              f"temporal_heads ({self.temporal_heads})")

@@ -53,21 +53,24 @@ class SPAdaINDecoder(nn.Module):
                 self.head.weight.mul_(0.01)
                 self.head.bias.zero_()
 
-    def forward(self, z: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    def forward(self, z: torch.Tensor, target: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
         """Decode every frame's latent onto the target.
 
         Args:
             z: FloatTensor of shape (B, T, N2, C), per-vertex, per-frame latent.
             target: FloatTensor of shape (B, N2, 3), target coordinates in metres.
+            weights: None (vertex averages in the norms), or the target vertices' surface
+                shares, FloatTensor of shape (B, N2, 1) (`density.surface_weights`).
 
         Returns:
             FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
         """
         B, T, N2, C = z.shape
         xyz = target[:, None]  # (B, 1, N2, 3), broadcast over frames
+        w = None if weights is None else weights[:, None]  # (B, 1, N2, 1)
         x = torch.cat([z, xyz.expand(B, T, N2, 3)], dim=-1)  # (B, T, N2, C + 3)
         for projection, block in zip(self.projections, self.blocks):
-            x = block(projection(x), xyz)  # (B, T, N2, width)
+            x = block(projection(x), xyz, w)  # (B, T, N2, width)
         out = self.head(x)  # (B, T, N2, 3)
         if self.output == "offset":
             return xyz + out

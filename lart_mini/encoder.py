@@ -17,19 +17,29 @@ from torch import nn
 IN_EPS = 1e-5  # the eps of torch.nn.InstanceNorm1d, so results match NPT's layers
 
 
-def vertex_instance_norm(x: torch.Tensor, eps: float = IN_EPS) -> torch.Tensor:
+def vertex_instance_norm(x: torch.Tensor, eps: float = IN_EPS,
+                         weights: torch.Tensor | None = None) -> torch.Tensor:
     """Instance normalisation over the vertex axis, no affine, instance statistics always.
 
-    Equals ``F.instance_norm`` on the (B, C, N) transpose: for every sample and channel,
-    subtract the mean over vertices and divide by sqrt(biased variance + eps). There are no
-    running statistics, so train and eval behave the same (as NPT's InstanceNorm1d).
+    Without weights it equals ``F.instance_norm`` on the (B, C, N) transpose: for every
+    sample and channel, subtract the mean over vertices and divide by sqrt(biased variance
+    + eps). There are no running statistics, so train and eval behave the same (as NPT's
+    InstanceNorm1d). With weights (each vertex's share of the surface, `density`), the mean
+    and variance are weighted: surface integrals, so the meshing's density does not matter.
 
     Args:
         x: FloatTensor of shape (..., N, C).
+        weights: None, or FloatTensor of shape (..., N, 1) summing to 1 over N
+            (broadcastable to x's leading dims).
 
     Returns:
         FloatTensor of shape (..., N, C).
     """
+    if weights is not None:
+        mean = (weights * x).sum(dim=-2, keepdim=True)  # (..., 1, C)
+        centred = x - mean  # (..., N, C)
+        var = (weights * centred.square()).sum(dim=-2, keepdim=True)  # (..., 1, C)
+        return centred * torch.rsqrt(var + eps)
     # Two passes over centred values: as stable as torch.var, but mean-of-squares along
     # the vertex axis is ~3x faster on the CPU than var's strided reduction (lart-mini bench).
     centred = x - x.mean(dim=-2, keepdim=True)  # (..., N, C)
@@ -59,16 +69,18 @@ class VertexEncoder(nn.Module):
             nn.Linear(c_in, c_out, bias=False) for c_in, c_out in zip(sizes[:-1], sizes[1:])
         )
 
-    def forward(self, xyz: torch.Tensor) -> torch.Tensor:
+    def forward(self, xyz: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
         """Encode vertices.
 
         Args:
             xyz: FloatTensor of shape (B, N, 3) or (B, T, N, 3), coordinates in metres.
+            weights: None (plain vertex averages in the norms) or the vertices' surface
+                shares, FloatTensor of shape (B, N, 1) or (B, T, N, 1) (`density`).
 
         Returns:
             FloatTensor of shape (B, N, C) or (B, T, N, C), non-negative features.
         """
         x = xyz
         for layer in self.layers:
-            x = vertex_instance_norm(layer(x)).relu_()  # (..., N, width); in place: the norm output is fresh
+            x = vertex_instance_norm(layer(x), weights=weights).relu_()  # (..., N, width); in place: the norm output is fresh
         return x

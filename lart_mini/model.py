@@ -24,6 +24,7 @@ from torch import nn
 from .attention import CrossAttention
 from .config import LARTConfig
 from .decoder import SPAdaINDecoder
+from .density import surface_weights
 from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
 from .temporal import TemporalTransformer
@@ -79,6 +80,15 @@ class LART(nn.Module):
             raise InputError(f"frame_offset + T must be within max_frames="
                              f"{self.config.max_frames}, got frame_offset={frame_offset}, T={T}")
 
+    def surface_weights(self, xyz: torch.Tensor) -> torch.Tensor | None:
+        """Weights of the instance norms' statistics: (..., N, 1) surface shares, or None (vertex means).
+
+        ``config.norm_weights = "density"`` makes every statistic over a mesh a surface
+        integral (`density.surface_weights`), so how densely a region is meshed does not
+        change the features; "vertex" is NPT's plain vertex average.
+        """
+        return surface_weights(xyz) if self.config.norm_weights == "density" else None
+
     def encode(self, driving: torch.Tensor, target: torch.Tensor,
                frame_offset: int = 0) -> torch.Tensor:
         """The per-vertex, per-frame latent Z, after attention and before decoding.
@@ -93,13 +103,13 @@ class LART(nn.Module):
         """
         self._check_inputs(driving, target, frame_offset)
         N2 = target.shape[1]
-        driving_features = self.encoder(driving)  # (B, T, N1, C)
+        driving_features = self.encoder(driving, self.surface_weights(driving))  # (B, T, N1, C)
         code = self.pose_code(driving_features, frame_offset)  # (B, T, C)
         code = self.temporal(code)  # (B, T, C)
         pose = expand_to_target(code, N2)  # (B, T, N2, C)
         if self.attention is None:
             return pose
-        target_features = self.encoder(target)  # (B, N2, C)
+        target_features = self.encoder(target, self.surface_weights(target))  # (B, N2, C)
         return self.attention(target_features, driving_features, driving, pose)  # (B, T, N2, C)
 
     def decode(self, z: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -120,7 +130,7 @@ class LART(nn.Module):
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
             raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
                              f"got {_shape_str(z)}")
-        return self.decoder(z, target)
+        return self.decoder(z, target, self.surface_weights(target))
 
     def forward(self, driving: torch.Tensor, target: torch.Tensor,
                 frame_offset: int = 0) -> torch.Tensor:
@@ -158,4 +168,5 @@ class LART(nn.Module):
             raise InputError(f"driving_frame must have shape (B, N1, 3), "
                              f"got {_shape_str(driving_frame)}")
         self._check_inputs(driving_frame[:, None], target, 0)
-        return self.attention.weights(self.encoder(target), self.encoder(driving_frame))
+        return self.attention.weights(self.encoder(target, self.surface_weights(target)),
+                                      self.encoder(driving_frame, self.surface_weights(driving_frame)))

@@ -41,19 +41,20 @@ class SPAdaIN(nn.Module):
             nn.init.zeros_(layer.weight)
             nn.init.zeros_(layer.bias)
 
-    def forward(self, x: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
         """Modulate x by the target coordinates.
 
         Args:
             x: FloatTensor of shape (B, T, N2, C) (any leading dims).
             xyz: FloatTensor of shape (B, 1, N2, 3), target coordinates in metres,
                 broadcast over the frames.
+            weights: None, or the target vertices' surface shares (B, 1, N2, 1) for the norm.
 
         Returns:
             FloatTensor of shape (B, T, N2, C).
         """
         if self.normalize:
-            x = vertex_instance_norm(x)  # (B, T, N2, C)
+            x = vertex_instance_norm(x, weights=weights)  # (B, T, N2, C)
         # addcmul: one pass over x instead of a multiply and an add (x is the large tensor)
         return torch.addcmul(self.beta(xyz), x, 1 + self.gamma(xyz))  # (B, T, N2, C)
 
@@ -80,17 +81,18 @@ class SPAdaINResBlock(nn.Module):
         self.norm_res = SPAdaIN(channels, normalize)
         self.conv_res = nn.Linear(channels, channels, bias=out_bias)
 
-    def forward(self, x: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
         """Apply the block.
 
         Args:
             x: FloatTensor of shape (B, T, N2, C).
             xyz: FloatTensor of shape (B, 1, N2, 3), target coordinates in metres.
+            weights: None, or the target vertices' surface shares (B, 1, N2, 1).
 
         Returns:
             FloatTensor of shape (B, T, N2, C).
         """
-        main = self.conv1(self.norm1(x, xyz).relu_())  # (B, T, N2, C)
-        main = self.conv2(self.norm2(main, xyz).relu_())  # (B, T, N2, C)
-        shortcut = self.conv_res(self.norm_res(x, xyz).relu_())  # (B, T, N2, C)
+        main = self.conv1(self.norm1(x, xyz, weights).relu_())  # (B, T, N2, C)
+        main = self.conv2(self.norm2(main, xyz, weights).relu_())  # (B, T, N2, C)
+        shortcut = self.conv_res(self.norm_res(x, xyz, weights).relu_())  # (B, T, N2, C)
         return main.add_(shortcut)  # in place: a Linear's output is not needed by its backward
