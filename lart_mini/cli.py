@@ -67,22 +67,23 @@ def _evaluate(args) -> int:
     import json
 
     from .checkpoint import load_model
-    from .evaluate import evaluate
+    from .evaluate import evaluate, release_evaluation, report
     from .inference import CHECKPOINTS, PRETRAINED
     from .train import pick_device
 
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
     body = (payload.get("train_config") or payload["metrics"].get("train_config") or {}).get("domain", "human")
-    rows = [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body)
-            for split in args.splits]
+    if args.full:
+        result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
+                                    smpl_samples=args.body_samples)
+    else:
+        result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body)
+                              for split in args.splits]}
     print(f"checkpoint {path} (step {payload['step']})")
-    print("| split | samples | PMD x 1e-4 | no-motion PMD x 1e-4 |\n|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['split']} | {r['samples']} | {r['pmd'] * 1e4:.3f} | {r['no_motion_pmd'] * 1e4:.3f} |")
+    print(report(result))
     if args.json:
-        Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"], "results": rows},
-                                              indent=2))
+        Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"], **result}, indent=2))
     return 0
 
 
@@ -92,7 +93,7 @@ def _release(args) -> int:
     import shutil
 
     from .checkpoint import load_model, save_checkpoint
-    from .evaluate import evaluate
+    from .evaluate import release_evaluation, report
     from .inference import CHECKPOINTS
 
     run = Path(args.run)
@@ -102,16 +103,16 @@ def _release(args) -> int:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     model, payload = load_model(run / "last.pt")
     body = (payload.get("train_config") or {}).get("domain", "human")
-    results = [evaluate(model, split, samples=args.samples, domain=body) for split in ("seen", "unseen")]
     metrics = {"elapsed_s": payload["metrics"].get("elapsed_s"), "train_config": payload.get("train_config"),
-               "results": results}
+               **release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
+                                    smpl_samples=args.body_samples)}
     save_checkpoint(out, model, payload["step"], metrics)  # no optimiser state: a third of the size
     shutil.copyfile(run / "log.jsonl", dest / f"{args.name}.log.jsonl")
     (dest / f"{args.name}.eval.json").write_text(json.dumps(metrics, indent=2))
+    (dest / f"{args.name}.eval.md").write_text(report(metrics) + "\n")
     hours = (metrics["elapsed_s"] or 0) / 3600
     print(f"released {out} (step {payload['step']}, {hours:.2f} h of training)")
-    for r in results:
-        print(f"  {r['split']}: PMD {r['pmd'] * 1e4:.3f} x 1e-4 (no motion {r['no_motion_pmd'] * 1e4:.3f})")
+    print(report(metrics))
     return 0
 
 
@@ -278,12 +279,17 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--resolution", default="small", choices=["small", "smpl", "detailed"])
     e.add_argument("--device", default="auto")
     e.add_argument("--json", default=None, help="also write the results to this JSON file")
+    e.add_argument("--full", action="store_true",
+                   help="the release evaluation: per family, the 6,890-vertex target, bodies not the template's own")
+    e.add_argument("--body-samples", type=int, default=32, help="samples per body variant (with --full)")
     e.set_defaults(func=_evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
     r.add_argument("run", help="run folder holding last.pt and log.jsonl")
     r.add_argument("name", help="file stem, e.g. lart_small")
     r.add_argument("--samples", type=int, default=128)
+    r.add_argument("--body-samples", type=int, default=32,
+                   help="samples per body variant and for the 6,890-vertex target (human)")
     r.add_argument("--force", action="store_true")
     r.set_defaults(func=_release)
 

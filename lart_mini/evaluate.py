@@ -3,16 +3,50 @@
 PMD is the squared vertex error after centring prediction and ground truth on their
 bounding-box centres, averaged over frames, vertices and xyz (an MSE, m^2; tables show it
 x 1e-4). The no-motion baseline answers every frame with the target left as it is.
+Beside PMD: the face-normal error (degrees) and the edge distortion (dimensionless) of
+lart_mini.surface, and a bootstrap interval of the mean PMD over samples.
 """
 from __future__ import annotations
 
+import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset
+from data_gen.bodies import VARIANTS, variant_triplet
+from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 
 from .inference import transfer
 from .losses import pmd
 from .model import LART
+from .surface import edge_distortion, normal_error_deg
+
+
+def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of `values`.
+
+    Resamples the S values with replacement `resamples` times and takes the
+    (1 - level) / 2 and (1 + level) / 2 quantiles of the resampled means. A fixed seed
+    makes the interval reproducible.
+
+    Args:
+        values: array-like of shape (S,), S >= 1, in any unit.
+        resamples: number of bootstrap resamples.
+        level: coverage in (0, 1).
+        seed: seed of the numpy Generator.
+
+    Returns:
+        (lo, hi), floats in the unit of `values`.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    if x.ndim != 1 or x.size == 0:
+        raise ValueError(f"values must have shape (S,) with S >= 1, got {x.shape}")
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    if resamples < 1:
+        raise ValueError(f"resamples must be at least 1, got {resamples}")
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(resamples, x.size))].mean(axis=1)  # (resamples,)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
 
 
 @torch.no_grad()
@@ -20,18 +54,23 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human") -> dict:
-    """PMD (m^2) of `model` and of the no-motion baseline on the first `samples` of a split.
+    """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
         model: a LART (any variant), or None to score the no-motion baseline only.
         split: "seen" or "unseen" ("train" works too, for a training-set check).
+        samples: score the first `samples` of the split.
         frames: T of each window.
         domain: the body domain of the samples (data_gen.domains).
         window: feed the model `window` frames at a time without overlap (1 for a
             single-frame model); None feeds each T-frame sample whole.
 
     Returns:
-        {"split", "samples", "pmd", "no_motion_pmd"} with PMD values in m^2.
+        {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
+        "no_motion_edge_distortion"} and, with a model, "pmd" (m^2), "pmd_ci95" ([lo, hi]
+        in m^2, a 95% bootstrap interval of the mean over samples), "normal_error_deg"
+        and "edge_distortion". Surface metrics are means over frames, then samples.
+        "families" holds the same means per motion family (no interval).
     """
     ds = TripletDataset(TripletConfig(
         split=split, frames=frames, driving_resolution=resolution,
@@ -40,20 +79,121 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     device = next(model.parameters()).device if model is not None else torch.device("cpu")
     if model is not None:
         model.eval()
-    total, baseline = 0.0, 0.0
+    rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
-        items = [ds[i] for i in range(start, min(start + batch_size, samples))]
+        trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
+        items = [TripletDataset.tensors(t) for t in trips]
         driving = torch.stack([it["driving"] for it in items]).to(device)
         target = torch.stack([it["target"] for it in items]).to(device)
         gt = torch.stack([it["ground_truth"] for it in items]).to(device)
-        n = len(items)
-        # pmd averages over frames and vertices; weight each batch by its sample count
-        baseline += float(pmd(target[:, None].expand_as(gt), gt)) * n
+        pred = None
         if model is not None:
             pred = (model(driving, target) if window is None
                     else transfer(model, driving, target, window=window, overlap=0))
-            total += float(pmd(pred, gt)) * n
-    out = {"split": split, "samples": samples, "no_motion_pmd": baseline / samples}
-    if model is not None:
-        out["pmd"] = total / samples
+        for b, (trip, it) in enumerate(zip(trips, items)):
+            # faces differ per sample (re-indexed to each sample's shuffled vertex order)
+            rows.append({"family": trip.info["family"],
+                         **_scores(None if pred is None else pred[b], target[b], gt[b], it["target_faces"].to(device))})
+    out = {"split": split, "samples": samples, **_summary(rows, model is not None)}
+    families = sorted({r["family"] for r in rows})
+    out["families"] = {f: {"samples": sum(r["family"] == f for r in rows),
+                           **_summary([r for r in rows if r["family"] == f], model is not None, ci=False)}
+                       for f in families}
     return out
+
+
+def _scores(pred, target, gt, faces, keep=None) -> dict:
+    """Per-sample PMD (m^2), normal error (deg), edge distortion of `pred` and of no motion.
+
+    Args:
+        pred: (T, N, 3) or None. target: (N, 3). gt: (T, N, 3). faces: (F, 3) over all N.
+        keep: score only the first `keep` vertices' PMD (a densified body's original vertices).
+    """
+    still = target[None].expand_as(gt)  # (T, N, 3): the no-motion answer
+    cut = slice(None, keep)
+    out = {"no_motion_pmd": float(pmd(still[:, cut], gt[:, cut])),
+           "no_motion_normal_error_deg": float(normal_error_deg(still, gt, faces).mean()),
+           "no_motion_edge_distortion": float(edge_distortion(still, gt, faces).mean())}
+    if pred is not None:
+        out.update({"pmd": float(pmd(pred[:, cut], gt[:, cut])),
+                    "normal_error_deg": float(normal_error_deg(pred, gt, faces).mean()),
+                    "edge_distortion": float(edge_distortion(pred, gt, faces).mean())})
+    return out
+
+
+def _summary(rows: list[dict], with_model: bool, ci: bool = True) -> dict:
+    """Means over samples of `_scores` rows, and a 95% bootstrap interval of the mean PMD."""
+    keys = ["no_motion_pmd", "no_motion_normal_error_deg", "no_motion_edge_distortion"]
+    if with_model:
+        keys += ["pmd", "normal_error_deg", "edge_distortion"]
+    out = {k: float(np.mean([r[k] for r in rows])) for k in keys}
+    if with_model and ci:
+        out["pmd_ci95"] = list(bootstrap_ci([r["pmd"] for r in rows], resamples=1000, level=0.95, seed=0))
+    return out
+
+
+@torch.no_grad()
+def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
+                    variants: tuple[str, ...] = VARIANTS, seed: int = 0) -> dict:
+    """PMD and surface quality on target bodies that are not the template's own (human).
+
+    For each variant of `data_gen.bodies` (locally subdivided extremities, uniform
+    subdivision, another meshing of the body, proportions outside the training range), the
+    first `samples` of a split are scored as `evaluate` does, beside the same samples with
+    the template's own target ("original"). On a subdivided body PMD is taken on the
+    original vertices only, so it compares with "original" sample for sample.
+
+    Returns:
+        {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
+    """
+    config = TripletConfig(split=split, seed=seed)
+    out = {}
+    for variant in ("original", *variants):
+        rows = []
+        for i in range(samples):
+            trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
+            it = TripletDataset.tensors(trip)
+            pred = None if model is None else model(it["driving"][None], it["target"][None])[0]
+            rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
+                                keep=trip.info.get("n_original")))
+        out[variant] = {"samples": samples, **_summary(rows, model is not None)}
+    return out
+
+
+def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
+                       smpl_samples: int = 32) -> dict:
+    """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
+
+    The seen and unseen splits (with per-family means) on `samples` each; for the human also
+    the seen split onto the 6,890-vertex body ("seen_smpl", `smpl_samples`) and the bodies
+    that are not the template's own (`evaluate_bodies`, `body_samples`).
+    """
+    out = {"results": [evaluate(model, split, samples=samples, domain=domain) for split in ("seen", "unseen")]}
+    if domain == "human":
+        out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl")
+        out["bodies"] = evaluate_bodies(model, samples=body_samples)
+    return out
+
+
+def report(evaluation: dict) -> str:
+    """Markdown tables of a `release_evaluation` result (PMD x 1e-4, degrees, ratios to no motion)."""
+    def line(name, r):
+        lo, hi = r.get("pmd_ci95", (float("nan"), float("nan")))
+        return (f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{lo * 1e4:.2f}, {hi * 1e4:.2f}] "
+                f"| {r['no_motion_pmd'] * 1e4:.2f} | {r['pmd'] / r['no_motion_pmd']:.3f} "
+                f"| {r['normal_error_deg']:.1f} ({r['no_motion_normal_error_deg']:.1f}) "
+                f"| {r['edge_distortion']:.3f} ({r['no_motion_edge_distortion']:.3f}) |")
+
+    head = ("| {} | samples | PMD x 1e-4 [95% CI] | no motion | ratio | normal error, deg (no motion) "
+            "| edge distortion (no motion) |\n|---|---|---|---|---|---|---|")
+    rows = [head.format("split")]
+    for r in evaluation["results"]:
+        rows.append(line(r["split"], r))
+        rows += [line(f"{r['split']}: {f}", {**v, "pmd_ci95": (float("nan"),) * 2})
+                 for f, v in r["families"].items()]
+    if "seen_smpl" in evaluation:
+        rows.append(line("seen, 6,890-vertex target", evaluation["seen_smpl"]))
+    if "bodies" in evaluation:
+        rows += ["", head.format("target body (seen split)")]
+        rows += [line(name, r) for name, r in evaluation["bodies"].items()]
+    return "\n".join(rows)

@@ -194,6 +194,24 @@ def test_run_configs_load_and_cli_evaluates_a_checkpoint(tmp_path, capsys):
     assert cli(["evaluate", "--checkpoint", str(tmp_path / "nope.pt")]) == 2
 
 
+def test_release_writes_weights_log_and_the_full_evaluation(tmp_path, monkeypatch, capsys):
+    import lart_mini.inference
+
+    run = tmp_path / "run"
+    train(LARTConfig(**TINY), _tiny_train_config(steps=2), run, progress=False)
+    monkeypatch.setattr(lart_mini.inference, "CHECKPOINTS", tmp_path / "shipped")
+    (tmp_path / "shipped").mkdir()
+    assert cli(["release", str(run), "tiny", "--samples", "2", "--body-samples", "1"]) == 0
+    ev = json.loads((tmp_path / "shipped" / "tiny.eval.json").read_text())
+    assert [r["split"] for r in ev["results"]] == ["seen", "unseen"]
+    assert set(ev["results"][1]["families"]) <= {"kick", "bow", "jump"}
+    assert ev["seen_smpl"]["samples"] == 1 and "subdivided_extremities" in ev["bodies"]
+    assert "| seen, 6,890-vertex target | 1 |" in (tmp_path / "shipped" / "tiny.eval.md").read_text()
+    back, payload = load_model(tmp_path / "shipped" / "tiny.pt")
+    assert payload["metrics"]["bodies"] == ev["bodies"] and "optimizer" not in payload
+    assert cli(["release", str(run), "tiny"]) == 2  # never overwritten without --force
+
+
 def test_device_is_chosen_automatically():
     assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
     assert pick_device("cpu").type == "cpu"
