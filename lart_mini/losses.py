@@ -167,3 +167,47 @@ def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.
 
     per_mesh = (centre(pred) - centre(gt)).square().mean(dim=(-2, -1))  # (...)
     return per_mesh.mean() if reduction == "mean" else per_mesh
+
+
+def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
+    """Squared error of the uniform Laplacian (differential) coordinates against ground truth.
+
+    delta_i = v_i - mean of v_i's mesh neighbours: the local shape of the surface around
+    each vertex, blind to where the vertex is. PMD averages positions, so a surface that is
+    right on average but wrinkled vertex to vertex scores well there; its Laplacian
+    coordinates are far off (the shipped model's surface normals were 21 degrees off, worse
+    than not moving at all). Compared with ground truth, not with the target, because a
+    bending elbow really changes the local shape.
+
+    Args:
+        pred: FloatTensor of shape (B, T, N, 3), metres.
+        gt: FloatTensor of the same shape, metres.
+        faces: LongTensor of shape (F, 3) shared by the batch, or (B, F, 3) per sample.
+
+    Returns:
+        Scalar FloatTensor, m^2 (mean over batch, frames, vertices and xyz).
+    """
+    if pred.dim() != 4 or pred.shape[-1] != 3 or pred.shape != gt.shape:
+        raise ValueError(f"pred and gt must have one shape (B, T, N, 3), got {tuple(pred.shape)} "
+                         f"and {tuple(gt.shape)}")
+    B, T, N, _ = pred.shape
+    if faces.dim() == 2:
+        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
+    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
+        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
+    # Directed edges of every face, both ways, with each sample's vertices offset into one
+    # flat index space: (B * F * 6,) sources and destinations.
+    offset = (torch.arange(B, device=faces.device) * N)[:, None, None]  # (B, 1, 1)
+    f = faces + offset  # (B, F, 3)
+    src = torch.cat([f[..., 0], f[..., 1], f[..., 2], f[..., 1], f[..., 2], f[..., 0]], dim=-1).reshape(-1)
+    dst = torch.cat([f[..., 1], f[..., 2], f[..., 0], f[..., 0], f[..., 1], f[..., 2]], dim=-1).reshape(-1)
+    degree = torch.zeros(B * N, dtype=pred.dtype, device=pred.device).index_add_(
+        0, src, torch.ones_like(src, dtype=pred.dtype)).clamp_min(1)  # (B*N,)
+
+    def delta(v: torch.Tensor) -> torch.Tensor:  # (B, T, N, 3) -> (B, T, N, 3)
+        flat = v.transpose(0, 1).reshape(T, B * N, 3)  # (T, B*N, 3)
+        neighbour_sum = torch.zeros_like(flat).index_add_(1, src, flat[:, dst])  # (T, B*N, 3)
+        d = flat - neighbour_sum / degree[None, :, None]
+        return d.reshape(T, B, N, 3).transpose(0, 1)
+
+    return (delta(pred) - delta(gt)).square().mean()

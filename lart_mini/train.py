@@ -27,7 +27,7 @@ from data_gen.dataset import TripletConfig, TripletDataset
 
 from .checkpoint import read_checkpoint, save_checkpoint
 from .config import LARTConfig
-from .losses import edge_loss, latent_metric_loss, reconstruction_loss
+from .losses import edge_loss, laplacian_loss, latent_metric_loss, reconstruction_loss
 from .model import LART
 
 
@@ -44,6 +44,8 @@ class TrainConfig:
         phase2_frame_step: frames skipped between window frames in phase 2 (30 fps).
         resolution: template resolution for driving and target. target_rest_prob: see TripletConfig.
         domain: "human", "quadruped" or "hand" (data_gen.domains).
+        explore_prob: fraction of training samples whose motion sweeps every DOF's range
+            (data_gen.explore) instead of a seen family; the rest are seen families.
         seed: data and initialisation seed.
         log_every, checkpoint_every: in steps.
         device: "auto" (CUDA when present), "cpu" or "cuda".
@@ -60,6 +62,7 @@ class TrainConfig:
     resolution: str = "small"
     target_rest_prob: float = 0.5
     domain: str = "human"
+    explore_prob: float = 0.0
     seed: int = 0
     log_every: int = 10
     checkpoint_every: int = 100
@@ -89,7 +92,7 @@ def pick_device(name: str = "auto") -> torch.device:
 def _datasets(tc: TrainConfig):
     base = TripletConfig(split="train", frames=tc.frames, driving_resolution=tc.resolution,
                          target_resolution=tc.resolution, target_rest_prob=tc.target_rest_prob, seed=tc.seed,
-                         domain=tc.domain)
+                         domain=tc.domain, explore_prob=tc.explore_prob)
     return TripletDataset(base), TripletDataset(replace(base, frame_step=tc.phase2_frame_step))
 
 
@@ -151,6 +154,9 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
     terms = {"rec": reconstruction_loss(pred, gt),
              "edge": edge_loss(pred, target, batch["target_faces"])}
     total = terms["rec"] + cfg.edge_weight * terms["edge"]
+    if cfg.laplacian_weight > 0:
+        terms["laplacian"] = laplacian_loss(pred, gt, batch["target_faces"])
+        total = total + cfg.laplacian_weight * terms["laplacian"]
     if metric and gt.shape[1] >= 2 and cfg.metric_weight > 0:
         B, N2 = target.shape[:2]
         alpha = torch.rand(B, generator=generator).to(target.device)

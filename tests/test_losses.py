@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from lart_mini.losses import edge_loss, latent_metric_loss, pmd, reconstruction_loss
+from lart_mini.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 
 B, T, N, F, S = 2, 3, 11, 13, 5
 DTYPE = torch.float64
@@ -168,3 +168,30 @@ def test_losses_reject_bad_shapes():
         latent_metric_loss(x, x, x, torch.zeros(B + 1, dtype=DTYPE), torch.arange(4))
     with pytest.raises(ValueError, match="idx must have shape"):
         latent_metric_loss(x, x, x, 0.5, torch.arange(1))
+
+
+def test_laplacian_loss_matches_loop_and_vanishes_for_a_translated_copy():
+    pred, gt = rand(B, T, N, 3, seed=1), rand(B, T, N, 3, seed=2)
+    faces = torch.stack([random_faces(N, F, seed=3), random_faces(N, F, seed=4)])  # (B, F, 3) per sample
+    total = 0.0
+    for b in range(B):
+        neighbours = {i: [] for i in range(N)}
+        for f in faces[b].tolist():  # each face gives each corner its two others (repeats kept)
+            for k in range(3):
+                neighbours[f[k]] += [f[(k + 1) % 3], f[(k + 2) % 3]]
+        for t in range(T):
+            for i in range(N):
+                nb = neighbours[i]  # a vertex in no face: its Laplacian coordinate is the vertex itself
+                d_pred = pred[b, t, i] - (pred[b, t, nb].mean(0) if neighbours[i] else 0)
+                d_gt = gt[b, t, i] - (gt[b, t, nb].mean(0) if neighbours[i] else 0)
+                total += float((d_pred - d_gt).square().sum())
+    expected = total / (B * T * N * 3)
+    assert laplacian_loss(pred, gt, faces).item() == pytest.approx(expected, rel=1e-10)
+    # blind to where the surface is: a translated copy has the same Laplacian coordinates
+    assert laplacian_loss(gt + rand(3, seed=5), gt, faces).item() == pytest.approx(0, abs=1e-24)
+    # but not to its local shape: moving one vertex changes it
+    bumped = gt.clone()
+    bumped[0, 0, faces[0, 0, 0]] += 0.1
+    assert laplacian_loss(bumped, gt, faces).item() > 1e-5
+    with pytest.raises(ValueError, match="one shape"):
+        laplacian_loss(pred[:, 0], gt[:, 0], faces)
