@@ -89,3 +89,23 @@ def coverage_table(domain_name: str = "human", samples: int = 200, seed: int = 0
         rows.append({"dof": name, "unseen": unseen.get(name, (0.0, 0.0)), "seen": s,
                      "train": (min(s[0], e[0]), max(s[1], e[1]))})
     return rows
+
+
+def coverage_markdown(domains=("human", "hand", "quadruped"), samples: int = 200) -> str:
+    """data_gen/COVERAGE.md: per domain and DOF, the unseen, seen and training ranges (radians)."""
+    fmt = lambda r: f"{r[0]:+.2f} .. {r[1]:+.2f}"  # noqa: E731
+    out = ["# Pose coverage of the training distribution",
+           "",
+           "Written by `data_gen.explore.coverage_markdown()` (a test checks that this file is",
+           f"current). Ranges in radians over {samples} motions per column, each evaluated over 4 s:",
+           "the unseen families, the seen families, and training (seen families and exploring",
+           "motions, `TripletConfig(explore_prob > 0)`). A range 0 .. 0 means no motion of the",
+           "column moves that DOF. Training contains every unseen range; the seen families alone",
+           "do not (rows marked *).", ""]
+    for name in domains:
+        out += [f"## {name}", "", "| DOF | unseen | seen | training |", "|---|---|---|---|"]
+        for r in coverage_table(name, samples=samples):
+            gap = r["seen"][0] > r["unseen"][0] + 1e-9 or r["seen"][1] < r["unseen"][1] - 1e-9
+            out.append(f"| {r['dof']}{' *' if gap else ''} | {fmt(r['unseen'])} | {fmt(r['seen'])} | {fmt(r['train'])} |")
+        out.append("")
+    return "\n".join(out)

@@ -82,3 +82,12 @@ def test_explore_prob_zero_leaves_samples_unchanged_and_test_splits_refuse_it():
             TripletConfig(split=split, explore_prob=0.5)
     with pytest.raises(ValueError, match="within"):
         TripletConfig(explore_prob=1.5)
+
+
+def test_the_committed_coverage_table_is_current():
+    from pathlib import Path
+
+    from data_gen.explore import coverage_markdown
+
+    committed = (Path(__file__).parents[1] / "data_gen" / "COVERAGE.md").read_text()
+    assert committed == coverage_markdown(), "regenerate data_gen/COVERAGE.md with data_gen.explore.coverage_markdown()"
