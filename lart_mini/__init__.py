@@ -9,12 +9,12 @@ from .checkpoint import CheckpointError, load_model, save_checkpoint
 from .config import LARTConfig
 from .evaluate import evaluate
 from .inference import denoise, interpolate, load_pretrained, transfer
-from .losses import edge_loss, latent_metric_loss, pmd, reconstruction_loss
+from .losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 from .model import LART
 from .train import TrainConfig, train
 
 __all__ = [
     "LART", "LARTConfig", "TrainConfig", "train", "evaluate", "transfer", "interpolate", "denoise",
     "load_pretrained", "load_model", "save_checkpoint", "CheckpointError", "pmd", "reconstruction_loss",
-    "edge_loss", "latent_metric_loss",
+    "edge_loss", "laplacian_loss", "latent_metric_loss",
 ]
