@@ -106,7 +106,8 @@ def _slug(name: str) -> str:
 
 def train_variants(budget: Budget, work: Path, progress: bool) -> dict:
     """Train (or resume) every variant with the same budget; return name -> (model, seconds)."""
-    base = TrainConfig(steps=budget.steps, batch_size=budget.batch_size, seed=0,
+    # The shipped recipe's data: half the training samples are exploring motions.
+    base = TrainConfig(steps=budget.steps, batch_size=budget.batch_size, seed=0, explore_prob=0.5,
                        log_every=max(1, budget.steps // 50), checkpoint_every=max(1, budget.steps // 12))
     trained = {}
     for name, (model_config, overrides, _) in VARIANTS.items():
