@@ -2,7 +2,7 @@
 
 A live kernel drives the widgets (a Play button and a slider step through frames); a reader
 without one (GitHub, a docs site) sees the matplotlib still, since pythreejs widget state
-cannot be embedded in a static page (WIDGETS.md).
+cannot be embedded in a static page (its static embed needs a CDN; pythreejs issue 409).
 
 Every viewer centres each mesh on the bounding-box centre of its first frame, so bodies
 posed with their feet on y = 0 (``data_gen.pose``) and centred dataset meshes both sit in
@@ -105,7 +105,7 @@ def _lights():
     import pythreejs as p3
 
     # An explicit shadow camera on the light keeps pythreejs' front end from logging
-    # "t.on is not a function" for the default one (WIDGETS.md).
+    # "t.on is not a function" for the default one (seen in headless Chromium).
     shadow = p3.DirectionalLightShadow(camera=p3.OrthographicCamera(-2, 2, 2, -2, 0.1, 20))
     key = p3.DirectionalLight(color="white", intensity=0.7, position=[2.0, 3.0, 4.0], shadow=shadow)
     return key, p3.AmbientLight(color="white", intensity=0.45)

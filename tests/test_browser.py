@@ -70,7 +70,7 @@ def _jupyterlab(root: Path, disabled_plugins=()):
     shutil.copytree(ROOT / "notebooks", work)
     config = root / "config"
     (config / "labconfig").mkdir(parents=True)
-    # The news toast would cover cells; disable it (WIDGETS.md).
+    # The news toast appears even with news_url=None and would cover cells; disable the plugin.
     plugins = ["@jupyterlab/apputils-extension:announcements", *disabled_plugins]
     (config / "labconfig" / "page_config.json").write_text(json.dumps({"disabledExtensions": {p: True for p in plugins}}))
     # JupyterLab 4 virtualises long notebooks (cells off screen are not laid out), which
