@@ -178,8 +178,8 @@ def release_evaluation(model: LART, domain: str = "human", samples: int = 128, b
 def report(evaluation: dict) -> str:
     """Markdown tables of a `release_evaluation` result (PMD x 1e-4, degrees, ratios to no motion)."""
     def line(name, r):
-        lo, hi = r.get("pmd_ci95", (float("nan"), float("nan")))
-        return (f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{lo * 1e4:.2f}, {hi * 1e4:.2f}] "
+        ci = f" [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}]" if "pmd_ci95" in r else ""
+        return (f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f}{ci} "
                 f"| {r['no_motion_pmd'] * 1e4:.2f} | {r['pmd'] / r['no_motion_pmd']:.3f} "
                 f"| {r['normal_error_deg']:.1f} ({r['no_motion_normal_error_deg']:.1f}) "
                 f"| {r['edge_distortion']:.3f} ({r['no_motion_edge_distortion']:.3f}) |")
@@ -189,8 +189,7 @@ def report(evaluation: dict) -> str:
     rows = [head.format("split")]
     for r in evaluation["results"]:
         rows.append(line(r["split"], r))
-        rows += [line(f"{r['split']}: {f}", {**v, "pmd_ci95": (float("nan"),) * 2})
-                 for f, v in r["families"].items()]
+        rows += [line(f"{r['split']}: {f}", v) for f, v in r.get("families", {}).items()]
     if "seen_smpl" in evaluation:
         rows.append(line("seen, 6,890-vertex target", evaluation["seen_smpl"]))
     if "bodies" in evaluation:
