@@ -221,6 +221,7 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
     phase2_from = round(tc.phase2_start * tc.steps)
     bar = tqdm(total=tc.steps, initial=step, desc="train", unit="step", disable=not progress or rank > 0)
     model.train()
+    dtype = next(model.parameters()).dtype
     loss_fn = _Loss(model)
     if world > 1:
         loss_fn = torch.nn.parallel.DistributedDataParallel(loss_fn, device_ids=[device] if device.type == "cuda" else None)
@@ -228,7 +229,8 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         t0 = time.perf_counter()
         in_phase2 = step >= phase2_from and tc.frames >= 2
         batch = batch_for_step(phase2 if in_phase2 else phase1, step, tc.batch_size, rank, world)
-        batch = {k: v.to(device) for k, v in batch.items()}
+        # in the model's float type: a float64 model (the equivalence tests) gets float64 data
+        batch = {k: v.to(device, dtype) if v.is_floating_point() else v.to(device) for k, v in batch.items()}
         terms = loss_fn(batch, in_phase2, generator)
         optim.zero_grad(set_to_none=True)
         terms["total"].backward()

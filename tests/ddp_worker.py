@@ -18,6 +18,9 @@ CONFIG = TrainConfig(steps=3, batch_size=1, lr=1e-2, phase2_start=1.0, log_every
 
 if __name__ == "__main__":
     torch.set_num_threads(1)
+    # float64: an equivalence test must not hinge on one CPU's float32 rounding, which Adam
+    # (dividing by the gradient's own size) amplifies to ~lr within three steps
+    torch.set_default_dtype(torch.float64)
     run, dump = sys.argv[1], sys.argv[2]
     model, _ = train_model(LARTConfig(**TINY), CONFIG, run, progress=False)
     torch.save(model.state_dict(), os.path.join(dump, f"rank{os.environ['RANK']}.pt"))

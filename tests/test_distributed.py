@@ -50,18 +50,21 @@ def test_two_cpu_ranks_end_with_identical_weights(ddp_run):
 
 def test_two_ranks_equal_one_process_with_their_joint_batch(ddp_run, tmp_path):
     torch.set_num_threads(1)
-    single, _ = train_model(LARTConfig(**TINY), replace(CONFIG, batch_size=2), tmp_path / "one", progress=False)
+    torch.set_default_dtype(torch.float64)  # as the ranks (ddp_worker.py): no float32 rounding to amplify
+    try:
+        single, _ = train_model(LARTConfig(**TINY), replace(CONFIG, batch_size=2), tmp_path / "one", progress=False)
+    finally:
+        torch.set_default_dtype(torch.float32)
     # The first step starts from the same weights, so the rank-averaged loss of the two
     # shards must be the loss of the joint batch: this pins down which samples each rank drew.
     first = [json.loads((d / "log.jsonl").read_text().splitlines()[0]) for d in (ddp_run / "run", tmp_path / "one")]
     for term in ("rec", "edge", "total"):
         assert first[0][term] == pytest.approx(first[1][term], rel=1e-5), term
-    # After 3 Adam steps: Adam divides by the gradient's own size, so parameters whose
-    # gradient is at rounding level (e.g. a bias before an instance norm) move up to lr
-    # either way; 1% of one step (lr = 1e-2) still tells a wrong shard (differences ~lr).
+    # After 3 Adam steps, in float64: 1% of one step (lr = 1e-2) tells a wrong shard
+    # (differences ~lr), and float64 rounding stays far below it on any CPU.
     ddp = torch.load(ddp_run / "rank0.pt", weights_only=True)
     for k, v in single.state_dict().items():
-        torch.testing.assert_close(ddp[k], v, rtol=0, atol=1e-2 * CONFIG.lr, msg=k)
+        torch.testing.assert_close(ddp[k], v, rtol=0, atol=1e-2 * CONFIG.lr, msg=lambda m, k=k: f"{k}: {m}")
 
 
 def test_resume_refuses_another_world_size(ddp_run, tmp_path):
