@@ -1,6 +1,7 @@
 """Set up lart_mini in ./.venv and open the tutorial or run the tests (standard library only).
 
-    python3 bootstrap.py tutorial   # install, then JupyterLab on notebooks/ (or the demo)
+    python3 bootstrap.py tutorial   # install, then JupyterLab on notebooks/ (or the demo);
+                                    # further arguments go to JupyterLab (--no-browser, --port N)
     python3 bootstrap.py test       # install, then the whole test suite
 
 Installs the CPU build of torch by default; LART_TORCH=cuda takes PyPI's default build
@@ -55,10 +56,20 @@ def install() -> None:
     stamp.write_text(want)
 
 
-def tutorial() -> int:
-    if glob.glob(str(ROOT / "notebooks" / "*.ipynb")):
-        return run(BIN / "jupyter", "lab", ROOT / "notebooks")
-    return run(BIN / "lart-mini", "demo")
+def tutorial_command(extra: list[str] = ()) -> list:
+    """The command `tutorial` runs: JupyterLab on notebooks/ (as root, with --allow-root)."""
+    if not glob.glob(str(ROOT / "notebooks" / "*.ipynb")):
+        return [BIN / "lart-mini", "demo"]
+    cmd = [BIN / "jupyter", "lab", ROOT / "notebooks", *extra]
+    # JupyterLab refuses to start as root (most containers and cloud notebooks run as root).
+    if hasattr(os, "geteuid") and os.geteuid() == 0 and "--allow-root" not in extra:
+        print("bootstrap: running as root, so JupyterLab gets --allow-root", flush=True)
+        cmd.append("--allow-root")
+    return cmd
+
+
+def tutorial(extra: list[str] = ()) -> int:
+    return run(*tutorial_command(extra))
 
 
 def test() -> int:
@@ -76,11 +87,12 @@ def test() -> int:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 1 or argv[0] not in ("tutorial", "test"):
+    # `tutorial` passes any further arguments to JupyterLab (e.g. --no-browser --port 8899)
+    if not argv or argv[0] not in ("tutorial", "test") or (argv[0] == "test" and len(argv) > 1):
         print(__doc__)
         return 2
     install()
-    return tutorial() if argv[0] == "tutorial" else test()
+    return tutorial(argv[1:]) if argv[0] == "tutorial" else test()
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ Dimensions: T frames, N vertices, J = 16 joints.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -108,6 +109,7 @@ def primitives(skeleton: Skeleton, scale: float = 1.0) -> list:
     return prims
 
 
+@functools.lru_cache(maxsize=None)  # the cache key's repr of every primitive costs ~9 ms a call
 def template(resolution: str = "small") -> Template:
     """The hand template ("small": 1,200 vertices), built once and cached on disk."""
     if resolution not in RESOLUTIONS:

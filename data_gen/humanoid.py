@@ -10,6 +10,8 @@ Dimensions: N vertices, F faces, J = 22 joints.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .sdf import Ellipsoid, RoundCone
@@ -107,6 +109,7 @@ def primitives(skeleton: Skeleton, folds: bool = False) -> list:
     return prims
 
 
+@functools.lru_cache(maxsize=None)  # the cache key's repr of every primitive costs ~9 ms a call
 def humanoid(resolution: str = "small") -> Template:
     """The humanoid template at a named resolution ("small", "smpl" or "detailed").
 

@@ -17,6 +17,7 @@ Dimensions: T frames, N vertices, J = 25 joints.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -108,6 +109,7 @@ def primitives(skeleton: Skeleton) -> list:
     return prims
 
 
+@functools.lru_cache(maxsize=None)  # the cache key's repr of every primitive costs ~9 ms a call
 def template(resolution: str = "small") -> Template:
     """The quadruped template at a named resolution (built once, cached on disk)."""
     if resolution not in RESOLUTIONS:

@@ -125,9 +125,13 @@ def scale_bones(template: Template, scales: np.ndarray) -> tuple[np.ndarray, np.
     joints = np.empty_like(rest)
     for i, p in enumerate(sk.parents):  # re-solve the rest joints down the tree
         joints[i] = rest[i] if p < 0 else joints[p] + scales[p] @ (rest[i] - rest[p])
-    local = template.vertices[:, None, :] - rest[None]                      # (N, J, 3)
-    per_bone = joints[None] + np.einsum("jab,njb->nja", scales, local)      # (N, J, 3)
-    return np.einsum("nj,nja->na", template.weights, per_bone), joints
+    # sum_j w_j (J'_j + S_j (v - J_j)) = W J' + (sum_j w_j S_j) v - W (S_j J_j): three
+    # matrix products over the joints instead of an (N, J, 3) tensor per call.
+    W = template.weights                                                    # (N, J)
+    blended = (W @ scales.reshape(len(rest), 9)).reshape(-1, 3, 3)          # (N, 3, 3)
+    moved = (scales @ rest[:, :, None])[..., 0]                             # (J, 3): S_j J_j
+    own = (blended @ template.vertices[:, :, None])[..., 0]                 # (N, 3)
+    return W @ joints + own - W @ moved, joints
 
 
 def shaped_rest(template: Template, shape: Shape) -> tuple[np.ndarray, Skeleton]:

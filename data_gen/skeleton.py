@@ -113,6 +113,9 @@ def linear_blend_skinning(
     Returns:
         float array of shape (T, N, 3), metres.
     """
-    # Blend the transforms first (T, N, 3, 4): one matmul per vertex instead of J.
-    blended = np.einsum("nj,tjab->tnab", weights, transforms[:, :, :3, :])
-    return np.einsum("tnab,nb->tna", blended[..., :3], vertices) + blended[..., 3]
+    # Blend the transforms first (T, N, 3, 4): one (N, J) x (J, T * 12) matrix product
+    # (BLAS) instead of a loop per vertex and joint, then one 3x3 product per vertex.
+    T, J = transforms.shape[:2]
+    rows = np.moveaxis(transforms[:, :, :3, :], 1, 0).reshape(J, T * 12)  # (J, T*12)
+    blended = np.moveaxis((weights @ rows).reshape(-1, T, 3, 4), 1, 0)  # (T, N, 3, 4)
+    return (blended[..., :3] @ vertices[:, :, None])[..., 0] + blended[..., 3]

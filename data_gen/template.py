@@ -166,7 +166,10 @@ def transfer_weights(reference: "Template", vertices: np.ndarray) -> np.ndarray:
 
 def build_template(name: str, skeleton: Skeleton, primitives, res: Resolution,
                    reference: Template | None = None) -> Template:
-    """Mesh, weight and cache a template; cheap after the first call.
+    """Mesh, weight and cache a template on disk; cheap after the first call.
+
+    In a process, each domain's template function (e.g. `humanoid`) memoises its result, so
+    this runs once per template and process.
 
     Weights are computed on this mesh if `reference` is None, else copied from it.
     """
@@ -174,8 +177,6 @@ def build_template(name: str, skeleton: Skeleton, primitives, res: Resolution,
         TEMPLATE_VERSION, UNION_K, WEIGHT_FLOOR, res, primitives, skeleton.rest_joints.tolist(),
         None if reference is None else reference.name,
     )).encode()).hexdigest()[:16]
-    if (name, key) in _MEMORY:
-        return _MEMORY[(name, key)]
     path = cache_dir() / f"{name}-{key}.npz"
     if path.exists():
         with np.load(path) as data:
@@ -195,12 +196,7 @@ def build_template(name: str, skeleton: Skeleton, primitives, res: Resolution,
         else:
             weights = transfer_weights(reference, vertices)
         _save_atomic(path, vertices=vertices, faces=faces, weights=weights)
-    template = Template(name, vertices, faces, weights, skeleton)
-    _MEMORY[(name, key)] = template
-    return template
-
-
-_MEMORY: dict = {}
+    return Template(name, vertices, faces, weights, skeleton)
 
 
 def _save_atomic(path: Path, **arrays) -> None:

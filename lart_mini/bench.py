@@ -39,6 +39,8 @@ from .flops import matmul_rate, model_flops
 from .inference import denoise, interpolate, transfer
 from .losses import pmd
 from .train import TrainConfig, pick_device, train
+from .train_speed import measure as measure_training
+from .train_speed import throughput_markdown
 
 
 @dataclass(frozen=True)
@@ -255,6 +257,9 @@ def markdown(result: dict) -> str:
                   f"{d['matmul_gflops'] / s['matmul_gflops']:.0%} of the measured matmul rate. "
                   f"Largest operator shares: " + ", ".join(f"{k} {v:.0%}" for k, v in d["ops"].items()) + "."]
     lines.append(f"\nData generation (training triplets, T = 3, one process): {s['data_samples_per_s']:.1f} samples/s.")
+    if "training_speed" in result:
+        lines += ["", "## Training speed (one step of the shipped recipe, data and model apart)", "",
+                  throughput_markdown(result["training_speed"])]
     return "\n".join(lines) + "\n"
 
 
@@ -289,6 +294,7 @@ def run_bench(budget_name: str, out: Path, work: Path, progress: bool = True, fo
     result["interp"] = interpolation(lart, budget)
     result["denoise"] = denoising(lart, budget)
     result["speed"] = speed(work / _slug("LART") / "last.pt", budget, work)
+    result["training_speed"] = measure_training(steps=budget.repeats * 2)
     fit = memory_fit(result["speed"]["sizes"])
     if fit:
         result["speed"]["memory_fit"] = fit

@@ -66,9 +66,10 @@ def config_of(payload: dict) -> LARTConfig:
     """The model config a checkpoint was trained with.
 
     Checkpoints written before `LARTConfig.norm_weights` existed were trained with plain
-    vertex averages in their norms, so a missing field means "vertex", not today's default.
+    vertex averages in their norms, so a missing field means "vertex", not today's default;
+    likewise a missing `reconstruction` means the plain MSE they were trained with ("raw").
     """
-    return LARTConfig.from_dict({"norm_weights": "vertex", **payload["config"]})
+    return LARTConfig.from_dict({"norm_weights": "vertex", "reconstruction": "raw", **payload["config"]})
 
 
 def load_model(path: str | Path, map_location: str | torch.device = "cpu") -> tuple[LART, dict]:

@@ -132,6 +132,16 @@ def _bench_data(args) -> int:
     return 0
 
 
+def _bench_train(args) -> int:
+    import torch
+
+    from .train_speed import measure, throughput_markdown
+
+    torch.set_num_threads(args.threads)
+    print(throughput_markdown(measure(tuple(args.decode_vertices), steps=args.steps)))
+    return 0
+
+
 def _read_driving(args):
     """The driving sequence (T, N1, 3) and its faces: a file, a folder of frames, or a built-in motion."""
     import numpy as np
@@ -296,6 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench-data", help="measure triplet generation speed (samples per second)")
     b.add_argument("--count", type=int, default=50)
     b.set_defaults(func=_bench_data)
+    bt = sub.add_parser("bench-train", help="measure training speed (samples per second), data and model apart")
+    bt.add_argument("--steps", type=int, default=6, help="timed steps per setting (after 2 warm-up steps)")
+    bt.add_argument("--threads", type=int, default=2)
+    bt.add_argument("--decode-vertices", type=int, nargs="+", default=[0, 400],
+                    help="TrainConfig.decode_vertices settings to compare (0: every vertex)")
+    bt.set_defaults(func=_bench_train)
 
     tr = sub.add_parser("transfer", help="move your own mesh with a driving sequence; write GLB, GIF or OBJs")
     tr.add_argument("--driving", default=None, help="a folder of frames (OBJ/PLY/GLB/OFF/STL) or an animated .glb")

@@ -13,6 +13,9 @@ from dataclasses import dataclass
 from typing import Any
 
 OUTPUTS = ("offset", "absolute")
+RECONSTRUCTIONS = ("centred", "raw")
+#: Fields that shape training only, not the network (a fine-tune may change them).
+LOSS_FIELDS = ("reconstruction", "edge_weight", "laplacian_weight", "metric_weight", "metric_vertices")
 NORM_WEIGHTS = ("density", "vertex")
 
 
@@ -53,6 +56,14 @@ class LARTConfig:
             vertices chosen by farthest point sampling (order-invariant), so cost is
             linear in N1 and N2.
 
+    Training loss:
+        reconstruction: "centred" compares prediction and ground truth each on its own
+            bounding-box centre, as PMD does (so training minimises what evaluation
+            measures: the encoder's norms make the model blind to where the driving body
+            stands, and the data's meshes are bbox-centred); "raw" is NPT's plain MSE.
+            Fine-tuning the shipped model for 150 steps, "centred" gave 24.44 x 1e-4 on 48
+            seen samples against 27.62 for "raw" (same data and steps).
+
     Loss weights (relative to the reconstruction loss, weight 1):
         edge_weight: NPT / 3D-CoreNet use 5e-4.
         laplacian_weight: the Laplacian-coordinate loss against ground truth (our addition:
@@ -80,6 +91,7 @@ class LARTConfig:
     norm_weights: str = "density"
     attention_chunk: int = 1024
     max_keys: int = 256
+    reconstruction: str = "centred"
     edge_weight: float = 5e-4
     laplacian_weight: float = 50.0
     metric_weight: float = 1e-3
@@ -103,6 +115,8 @@ class LARTConfig:
             raise ValueError("decoder_widths must hold at least one width (or be None)")
         if self.output not in OUTPUTS:
             raise ValueError(f"output must be one of {OUTPUTS}, got {self.output!r}")
+        if self.reconstruction not in RECONSTRUCTIONS:
+            raise ValueError(f"reconstruction must be one of {RECONSTRUCTIONS}, got {self.reconstruction!r}")
         if self.norm_weights not in NORM_WEIGHTS:
             raise ValueError(f"norm_weights must be one of {NORM_WEIGHTS}, got {self.norm_weights!r}")
         if self.use_temporal and self.channels % self.temporal_heads:

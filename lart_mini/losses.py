@@ -169,7 +169,8 @@ def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.
     return per_mesh.mean() if reduction == "mean" else per_mesh
 
 
-def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
+def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor,
+                   vertex_mask: torch.Tensor | None = None) -> torch.Tensor:
     """Squared error of the uniform Laplacian (differential) coordinates against ground truth.
 
     delta_i = v_i - mean of v_i's mesh neighbours: the local shape of the surface around
@@ -183,6 +184,8 @@ def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) ->
         pred: FloatTensor of shape (B, T, N, 3), metres.
         gt: FloatTensor of the same shape, metres.
         faces: LongTensor of shape (F, 3) shared by the batch, or (B, F, 3) per sample.
+        vertex_mask: None, or BoolTensor of shape (B, N): average over these vertices only
+            (a training subset's vertices that kept their whole 1-ring, `vertex_subset`).
 
     Returns:
         Scalar FloatTensor, m^2 (mean over batch, frames, vertices and xyz).
@@ -210,4 +213,10 @@ def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) ->
         d = flat - neighbour_sum / degree[None, :, None]
         return d.reshape(T, B, N, 3).transpose(0, 1)
 
-    return (delta(pred) - delta(gt)).square().mean()
+    error = (delta(pred) - delta(gt)).square()  # (B, T, N, 3)
+    if vertex_mask is None:
+        return error.mean()
+    if vertex_mask.shape != (B, N):
+        raise ValueError(f"vertex_mask must have shape (B, N) = {(B, N)}, got {tuple(vertex_mask.shape)}")
+    weight = vertex_mask[:, None, :, None].to(error.dtype)  # (B, 1, N, 1)
+    return (error * weight).sum() / (weight.sum() * T * 3).clamp_min(1)

@@ -29,6 +29,7 @@ from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
 from .temporal import TemporalTransformer
 from .validate import InputError
+from .vertex_subset import gather_vertices
 
 
 def _shape_str(x: torch.Tensor) -> str:
@@ -90,47 +91,63 @@ class LART(nn.Module):
         return surface_weights(xyz) if self.config.norm_weights == "density" else None
 
     def encode(self, driving: torch.Tensor, target: torch.Tensor,
-               frame_offset: int = 0) -> torch.Tensor:
+               frame_offset: int = 0, index: torch.Tensor | None = None) -> torch.Tensor:
         """The per-vertex, per-frame latent Z, after attention and before decoding.
 
         Args:
             driving: FloatTensor of shape (B, T, N1, 3), the driving sequence in metres.
             target: FloatTensor of shape (B, N2, 3), the target mesh in metres.
             frame_offset: temporal-embedding index of the first frame (for windows).
+            index: None for every target vertex, or LongTensor of shape (B, S): Z of those
+                vertices only (training decodes a subset, `vertex_subset`). The target's
+                features are still computed over the whole mesh, so they do not change.
 
         Returns:
-            FloatTensor of shape (B, T, N2, C).
+            FloatTensor of shape (B, T, N2, C), or (B, T, S, C) with an index.
         """
         self._check_inputs(driving, target, frame_offset)
-        N2 = target.shape[1]
         driving_features = self.encoder(driving, self.surface_weights(driving))  # (B, T, N1, C)
         code = self.pose_code(driving_features, frame_offset)  # (B, T, C)
         code = self.temporal(code)  # (B, T, C)
-        pose = expand_to_target(code, N2)  # (B, T, N2, C)
+        pose = expand_to_target(code, target.shape[1] if index is None else index.shape[1])  # (B, T, N2 or S, C)
         if self.attention is None:
             return pose
         target_features = self.encoder(target, self.surface_weights(target))  # (B, N2, C)
-        return self.attention(target_features, driving_features, driving, pose)  # (B, T, N2, C)
+        if index is not None:
+            target_features = gather_vertices(target_features, index)  # (B, S, C)
+        return self.attention(target_features, driving_features, driving, pose)  # (B, T, N2 or S, C)
 
-    def decode(self, z: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    def decode(self, z: torch.Tensor, target: torch.Tensor,
+               index: torch.Tensor | None = None) -> torch.Tensor:
         """Decode latents onto the target.
 
         Args:
             z: FloatTensor of shape (B, T, N2, C), e.g. from :meth:`encode` or a blend
-                of two of its frames (keep a T axis of 1 for a single latent).
+                of two of its frames (keep a T axis of 1 for a single latent); (B, T, S, C)
+                with an index.
             target: FloatTensor of shape (B, N2, 3), metres.
+            index: None, or LongTensor of shape (B, S): decode those target vertices only.
+                Their surface shares are renormalised over the subset, so the norms'
+                statistics estimate the whole surface's.
 
         Returns:
-            FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
+            FloatTensor of shape (B, T, N2, 3) (or (B, T, S, 3)), metres, in the target's
+            vertex order (the index's order).
         """
         C = self.config.channels
         if target.dim() != 3 or target.shape[-1] != 3:
             raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+        weights = self.surface_weights(target)  # (B, N2, 1) or None
+        if index is not None:
+            target = gather_vertices(target, index)  # (B, S, 3)
+            if weights is not None:
+                weights = gather_vertices(weights, index)
+                weights = weights / weights.sum(dim=1, keepdim=True)  # (B, S, 1)
         B, N2 = target.shape[:2]
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
             raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
                              f"got {_shape_str(z)}")
-        return self.decoder(z, target, self.surface_weights(target))
+        return self.decoder(z, target, weights)
 
     def forward(self, driving: torch.Tensor, target: torch.Tensor,
                 frame_offset: int = 0) -> torch.Tensor:

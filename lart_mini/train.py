@@ -25,10 +25,11 @@ import torch
 
 from data_gen.dataset import TripletConfig, TripletDataset
 
-from .checkpoint import read_checkpoint, save_checkpoint
-from .config import LARTConfig
-from .losses import edge_loss, laplacian_loss, latent_metric_loss, reconstruction_loss
+from .checkpoint import config_of, read_checkpoint, save_checkpoint
+from .config import LOSS_FIELDS, LARTConfig
+from .losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 from .model import LART
+from .vertex_subset import batch_subset, gather_vertices
 
 
 @dataclass
@@ -46,6 +47,11 @@ class TrainConfig:
         domain: "human", "quadruped" or "hand" (data_gen.domains).
         explore_prob: fraction of training samples whose motion sweeps every DOF's range
             (data_gen.explore) instead of a seen family; the rest are seen families.
+        decode_vertices: S > 0 decodes only S target vertices per sample and step (whole
+            1-rings around random seeds, `lart_mini.vertex_subset`), a speed setting; 0
+            decodes all of them. Inference always decodes every vertex.
+        init_from: None, or a checkpoint whose weights (same model config) start the run
+            (fine-tuning a shipped model); the optimiser starts afresh.
         seed: data and initialisation seed.
         log_every, checkpoint_every: in steps.
         device: "auto" (CUDA when present), "cpu" or "cuda".
@@ -63,6 +69,8 @@ class TrainConfig:
     target_rest_prob: float = 0.5
     domain: str = "human"
     explore_prob: float = 0.0
+    decode_vertices: int = 0
+    init_from: str | None = None
     seed: int = 0
     log_every: int = 10
     checkpoint_every: int = 100
@@ -73,6 +81,8 @@ class TrainConfig:
         if self.steps < 1 or self.batch_size < 1 or self.frames < 1:
             raise ValueError(f"steps, batch_size and frames must be >= 1, got {self.steps}, "
                              f"{self.batch_size}, {self.frames}")
+        if self.decode_vertices < 0:
+            raise ValueError(f"decode_vertices must be >= 0 (0 decodes every vertex), got {self.decode_vertices}")
 
     @classmethod
     def from_dict(cls, d: dict) -> "TrainConfig":
@@ -111,12 +121,13 @@ def batch_for_step(dataset: TripletDataset, step: int, batch_size: int, rank: in
 class _Loss(torch.nn.Module):
     """training_loss as a module's forward, so DistributedDataParallel can wrap it."""
 
-    def __init__(self, model: LART) -> None:
+    def __init__(self, model: LART, decode_vertices: int = 0) -> None:
         super().__init__()
         self.model = model
+        self.decode_vertices = decode_vertices
 
     def forward(self, batch: dict, metric: bool, generator: torch.Generator) -> dict:
-        return training_loss(self.model, batch, metric, generator)
+        return training_loss(self.model, batch, metric, generator, self.decode_vertices)
 
 
 def _distributed(device_name: str) -> tuple[int, int, torch.device | None, bool]:
@@ -139,30 +150,39 @@ def _distributed(device_name: str) -> tuple[int, int, torch.device | None, bool]
     return dist.get_rank(), dist.get_world_size(), device, started
 
 
-def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Generator) -> dict:
+def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Generator,
+                  decode_vertices: int = 0) -> dict:
     """All loss terms for one batch; "total" is the weighted sum to minimise.
 
     Args:
         batch: driving (B, T, N1, 3), target (B, N2, 3), ground_truth (B, T, N2, 3),
             target_faces (B, F, 3), on the model's device.
         metric: add the latent metric loss (phase 2; needs T >= 2).
+        decode_vertices: S > 0 decodes (and scores) only S target vertices, whole 1-rings
+            around random seeds (`vertex_subset`), drawn from `generator`; 0 or S >= N2
+            decodes them all.
     """
     cfg = model.config
     driving, target, gt = batch["driving"], batch["target"], batch["ground_truth"]
-    z = model.encode(driving, target)                               # (B, T, N2, C)
-    pred = model.decode(z, target)                                  # (B, T, N2, 3)
-    terms = {"rec": reconstruction_loss(pred, gt),
-             "edge": edge_loss(pred, target, batch["target_faces"])}
+    faces, index, reference, complete = batch["target_faces"], None, target, None
+    if 0 < decode_vertices < target.shape[1]:
+        index, faces, complete = batch_subset(faces, target.shape[1], decode_vertices, generator)  # (B, S), (B, Fs, 3), (B, S)
+        gt, reference = gather_vertices(gt, index), gather_vertices(target, index)      # (B, T, S, 3), (B, S, 3)
+    z = model.encode(driving, target, index=index)                  # (B, T, S, C)
+    pred = model.decode(z, target, index=index)                     # (B, T, S, 3)
+    # "centred": PMD itself, each mesh on its own bounding-box centre (LARTConfig.reconstruction)
+    terms = {"rec": pmd(pred, gt) if cfg.reconstruction == "centred" else reconstruction_loss(pred, gt),
+             "edge": edge_loss(pred, reference, faces)}
     total = terms["rec"] + cfg.edge_weight * terms["edge"]
     if cfg.laplacian_weight > 0:
-        terms["laplacian"] = laplacian_loss(pred, gt, batch["target_faces"])
+        terms["laplacian"] = laplacian_loss(pred, gt, faces, complete)
         total = total + cfg.laplacian_weight * terms["laplacian"]
     if metric and gt.shape[1] >= 2 and cfg.metric_weight > 0:
-        B, N2 = target.shape[:2]
+        B, S = pred.shape[0], pred.shape[2]
         alpha = torch.rand(B, generator=generator).to(target.device)
-        z_mix = (1 - alpha)[:, None, None] * z[:, 0] + alpha[:, None, None] * z[:, -1]   # (B, N2, C)
-        pred_mix = model.decode(z_mix[:, None], target)[:, 0]                             # (B, N2, 3)
-        idx = torch.randperm(N2, generator=generator)[: cfg.metric_vertices].to(target.device)
+        z_mix = (1 - alpha)[:, None, None] * z[:, 0] + alpha[:, None, None] * z[:, -1]   # (B, S, C)
+        pred_mix = model.decode(z_mix[:, None], target, index=index)[:, 0]                # (B, S, 3)
+        idx = torch.randperm(S, generator=generator)[: cfg.metric_vertices].to(target.device)
         terms["metric"] = latent_metric_loss(pred_mix, gt[:, 0], gt[:, -1], alpha, idx)
         total = total + cfg.metric_weight * terms["metric"]
     terms["total"] = total
@@ -197,6 +217,8 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         optim, milestones=[round(m * tc.steps) for m in tc.milestones], gamma=tc.gamma)
     generator = torch.Generator().manual_seed(tc.seed + 1)
     step, elapsed = 0, 0.0
+    if tc.init_from is not None:
+        _load_initial_weights(model, tc.init_from, device)
     if resume and ckpt_path.exists():
         payload = read_checkpoint(ckpt_path, map_location=device)
         # Settings added since the run started count as their defaults.
@@ -222,7 +244,7 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
     bar = tqdm(total=tc.steps, initial=step, desc="train", unit="step", disable=not progress or rank > 0)
     model.train()
     dtype = next(model.parameters()).dtype
-    loss_fn = _Loss(model)
+    loss_fn = _Loss(model, tc.decode_vertices)
     if world > 1:
         loss_fn = torch.nn.parallel.DistributedDataParallel(loss_fn, device_ids=[device] if device.type == "cuda" else None)
     while step < tc.steps:
@@ -258,6 +280,28 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         dist.barrier()  # rank 0's last checkpoint is on disk before anyone returns
         dist.destroy_process_group()
     return model, ckpt_path
+
+
+def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -> None:
+    """Start from a checkpoint's weights (fine-tuning); its network must be this run's.
+
+    The loss settings (`LOSS_FIELDS`) may differ: they shape training, not the network.
+    """
+    payload = read_checkpoint(_checkpoint_path(path), map_location=device)
+    theirs, ours = config_of(payload).to_dict(), model.config.to_dict()
+    for name in LOSS_FIELDS:
+        theirs.pop(name), ours.pop(name)
+    if theirs != ours:
+        diff = sorted(k for k in ours if theirs[k] != ours[k])
+        raise ValueError(f"init_from {path} holds a model with another config ({', '.join(diff)} differ); "
+                         f"fine-tune with the same model settings")
+    model.load_state_dict(payload["model"])
+
+
+def _checkpoint_path(path: str | Path) -> Path:
+    """A path as given, or else the name of a shipped checkpoint (lart_mini/checkpoints)."""
+    path = Path(path)
+    return path if path.exists() else Path(__file__).parent / "checkpoints" / path
 
 
 def _mean_over_ranks(terms: dict, world: int) -> dict:

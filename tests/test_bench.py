@@ -78,8 +78,12 @@ def test_smoke_bench_writes_every_table(smoke):
     assert row["n2"] == 1000 and row["ms_per_frame"] > 0 and row["gflop_per_frame"] > 0
     assert row["peak_mib"] is None or row["peak_mib"] > row["rss_before_mib"] > 0
     assert saved["speed"]["matmul_gflops"] > 0
+    ts = saved["training_speed"]["rows"]
+    assert [r["decode_vertices"] for r in ts] == [0, 400]
+    assert all(r["data_s"] > 0 and r["model_s"] > 0 and r["samples_per_s"] > 0 for r in ts)
     md = (tmp / "out" / "bench.md").read_text()
-    for heading in ("## Quality", "## Interpolation", "## Denoising", "## Speed", "## Settings tried"):
+    for heading in ("## Quality", "## Interpolation", "## Denoising", "## Speed", "## Settings tried",
+                    "## Training speed"):
         assert heading in md
     assert "| LART | " in md
 

@@ -6,7 +6,6 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import data_gen.template as template_module
 from data_gen import hand
 from data_gen.motions import AMPLITUDE, FREQUENCY, frame_times
 from data_gen.skeleton import forward_kinematics, linear_blend_skinning, posed_joints
@@ -105,11 +104,11 @@ def test_rest_pose_and_mean_shape_reproduce_the_template(tmpl):
 
 def test_template_build_is_deterministic_and_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("LART_MINI_CACHE", str(tmp_path))
-    monkeypatch.setattr(template_module, "_MEMORY", {})
+    hand.template.cache_clear()  # the in-process memo: build from the (empty) disk cache
     a = hand.template()
     files = list(tmp_path.glob("hand-small-*.npz"))
     assert len(files) == 1
-    monkeypatch.setattr(template_module, "_MEMORY", {})
+    hand.template.cache_clear()  # the in-process memo: build from the (empty) disk cache
     files[0].unlink()  # rebuild from scratch, not from the cache
     b = hand.template()
     for field in ("vertices", "faces", "weights"):

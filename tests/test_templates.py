@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 import trimesh
 
-import data_gen.template as template_module
 from data_gen import JOINT_NAMES, PARENTS, humanoid
 from data_gen.humanoid import primitives, rest_skeleton
 from data_gen.skeleton import forward_kinematics, linear_blend_skinning
@@ -94,11 +93,11 @@ def test_fully_weighted_vertices_move_rigidly_with_their_bone():
 
 def test_template_build_is_deterministic_and_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("LART_MINI_CACHE", str(tmp_path))
-    monkeypatch.setattr(template_module, "_MEMORY", {})
+    humanoid.cache_clear()  # the in-process memo: build from the (empty) disk cache
     a = humanoid("small")
     files = list(tmp_path.glob("*.npz"))
     assert len(files) == 2  # the small template and its weight reference
-    monkeypatch.setattr(template_module, "_MEMORY", {})
+    humanoid.cache_clear()  # the in-process memo: build from the (empty) disk cache
     for f in files:  # rebuild from scratch, not from the cache
         f.unlink()
     b = humanoid("small")

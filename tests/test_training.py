@@ -86,8 +86,10 @@ def test_batches_depend_only_on_the_step():
     assert not torch.equal(a["ground_truth"], c["ground_truth"])
 
 
-def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path):
-    mc, tc = LARTConfig(**TINY), _tiny_train_config()
+@pytest.mark.parametrize("decode_vertices", [0, 300])
+def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path, decode_vertices):
+    # with a vertex subset, the subsets come from the saved generator: resuming redraws them exactly
+    mc, tc = LARTConfig(**TINY), _tiny_train_config(decode_vertices=decode_vertices)
     straight = train(mc, tc, tmp_path / "a", progress=False)
     assert read_checkpoint(straight)["step"] == 6
     # the same run, killed right after its step-3 checkpoint, then resumed
@@ -215,3 +217,16 @@ def test_release_writes_weights_log_and_the_full_evaluation(tmp_path, monkeypatc
 def test_device_is_chosen_automatically():
     assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
     assert pick_device("cpu").type == "cpu"
+
+
+def test_fine_tuning_starts_from_the_given_checkpoints_weights(tmp_path):
+    mc = LARTConfig(**TINY)
+    first = train(mc, _tiny_train_config(steps=2, checkpoint_every=2), tmp_path / "a", progress=False)
+    start = read_checkpoint(first)["model"]
+    # one step at lr 0 leaves the weights where they started: exactly the checkpoint's
+    tc = _tiny_train_config(steps=1, lr=0.0, init_from=str(first))
+    out = train(mc, tc, tmp_path / "b", progress=False)
+    for k, v in read_checkpoint(out)["model"].items():
+        torch.testing.assert_close(v, start[k], rtol=0, atol=0, msg=k)
+    with pytest.raises(ValueError, match="another config"):
+        train(LARTConfig(**{**TINY, "channels": 10}), tc, tmp_path / "c", progress=False)

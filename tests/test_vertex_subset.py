@@ -1,0 +1,99 @@
+"""Decoding a vertex subset in training: whole 1-rings, exact faces, and the model's plumbing."""
+import numpy as np
+import pytest
+import torch
+
+from data_gen.dataset import TripletConfig, TripletDataset
+from lart_mini import LART, LARTConfig
+from lart_mini.losses import pmd, reconstruction_loss
+from lart_mini.train import training_loss
+from lart_mini.vertex_subset import batch_subset, gather_vertices, ring_subset
+
+TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+
+
+@pytest.fixture(scope="module")
+def sample():
+    return TripletDataset(TripletConfig(split="train", length=2, seed=3))[0]
+
+
+def test_ring_subset_holds_distinct_vertices_and_exactly_the_faces_among_them(sample):
+    faces = sample["target_faces"].numpy()
+    N = sample["target"].shape[0]
+    chosen, sub_faces = ring_subset(faces, N, 400, np.random.default_rng(0))
+    assert chosen.shape == (400,) and len(set(chosen.tolist())) == 400
+    inside = np.isin(faces, chosen).all(axis=1)  # brute force: faces with all three corners chosen
+    assert len(sub_faces) == inside.sum()
+    np.testing.assert_array_equal(np.sort(chosen[sub_faces], axis=None), np.sort(faces[inside], axis=None))
+    # seeds bring whole fans: far more faces survive than a uniform pick of as many vertices keeps
+    uniform = np.random.default_rng(0).choice(N, 400, replace=False)
+    assert len(sub_faces) > 3 * np.isin(faces, uniform).all(axis=1).sum()
+    again, _ = ring_subset(faces, N, 400, np.random.default_rng(0))
+    np.testing.assert_array_equal(chosen, again)
+    with pytest.raises(ValueError, match="size"):
+        ring_subset(faces, N, N + 1, np.random.default_rng(0))
+
+
+def test_batch_subset_pads_faces_with_each_samples_own_faces(sample):
+    faces = torch.stack([sample["target_faces"], sample["target_faces"].flip(0)])
+    index, sub, complete = batch_subset(faces, sample["target"].shape[0], 300, torch.Generator().manual_seed(1))
+    assert index.shape == (2, 300) and complete.shape == (2, 300) and sub.shape[0] == 2 and sub.shape[2] == 3
+    assert 30 < int(complete.sum()) < 2 * 300  # every seed, at least, kept its whole ring
+    assert int(sub.min()) >= 0 and int(sub.max()) < 300
+    for b in range(2):
+        real = {tuple(f) for f in faces[b].tolist()}
+        assert all(tuple(index[b, f].tolist()) in real for f in sub[b])
+
+
+def test_laplacian_loss_on_complete_rings_is_the_whole_meshs_there(sample):
+    from lart_mini.losses import laplacian_loss
+
+    faces, N = sample["target_faces"], sample["target"].shape[0]
+    gt = sample["ground_truth"][None]  # (1, T, N, 3)
+    pred = gt + 0.01 * torch.randn_like(gt)
+    index, sub, complete = batch_subset(faces[None], N, 400, torch.Generator().manual_seed(2))
+    on_subset = laplacian_loss(gather_vertices(pred, index), gather_vertices(gt, index), sub, complete)
+    # the whole mesh's loss restricted to the same vertices, from an independent mask over N
+    mask = torch.zeros(1, N, dtype=torch.bool)
+    mask[0, index[0][complete[0]]] = True
+    torch.testing.assert_close(on_subset, laplacian_loss(pred, gt, faces[None], mask), rtol=1e-5, atol=0)
+
+
+def test_decoding_every_vertex_through_an_index_is_decoding_them_all():
+    torch.manual_seed(0)
+    model = LART(LARTConfig(**TINY)).eval()
+    driving, target = torch.randn(2, 3, 30, 3), torch.randn(2, 40, 3)
+    perm = torch.stack([torch.randperm(40), torch.randperm(40)])
+    with torch.no_grad():
+        full = model(driving, target)  # (2, 3, 40, 3)
+        z = model.encode(driving, target, index=perm)
+        sub = model.decode(z, target, index=perm)
+    torch.testing.assert_close(sub, gather_vertices(full, perm), rtol=1e-5, atol=1e-6)
+    with torch.no_grad():
+        part = model.decode(model.encode(driving, target, index=perm[:, :25]), target, index=perm[:, :25])
+    assert part.shape == (2, 3, 25, 3) and torch.isfinite(part).all()
+
+
+def test_training_loss_on_a_subset_and_the_centred_reconstruction():
+    torch.manual_seed(0)
+    model = LART(LARTConfig(**TINY))
+    batch = TripletDataset(TripletConfig(split="train", length=2, seed=3))
+    batch = {k: torch.stack([batch[0][k], batch[1][k]]) for k in batch[0]}
+    gen = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    every = training_loss(model, batch, True, gen(), decode_vertices=0)
+    # S >= N2 is "every vertex"
+    torch.testing.assert_close(training_loss(model, batch, True, gen(), decode_vertices=10**6)["total"],
+                               every["total"], rtol=0, atol=0)
+    part = training_loss(model, batch, True, gen(), decode_vertices=300)
+    assert all(torch.isfinite(v) for v in part.values()) and part["total"] != every["total"]
+    # "centred" is PMD: blind to a translation of the ground truth, unlike the raw MSE
+    shifted = {**batch, "ground_truth": batch["ground_truth"] + torch.tensor([0.3, -0.2, 0.1])}
+    moved = training_loss(model, shifted, False, gen())
+    still = training_loss(model, batch, False, gen())
+    torch.testing.assert_close(moved["rec"], still["rec"], rtol=1e-5, atol=0)
+    with torch.no_grad():
+        pred = model(batch["driving"], batch["target"])
+    torch.testing.assert_close(still["rec"], pmd(pred, batch["ground_truth"]), rtol=1e-5, atol=0)
+    model.config.reconstruction = "raw"
+    raw = training_loss(model, shifted, False, gen())
+    torch.testing.assert_close(raw["rec"], reconstruction_loss(pred, shifted["ground_truth"]), rtol=1e-5, atol=0)
