@@ -21,6 +21,7 @@ class Domain:
         template: resolution name -> Template. resolutions: the names it accepts.
         sample_shape: rng -> shape (with .to_dict()). shaped_rest: (template, shape) -> (vertices, skeleton).
         sample_motion: (rng, families) -> Motion. pose: (template, shape, motion, times) -> (T, N, 3).
+        motion: the domain's Motion class (`Motion.typical(family)` is a family at its typical parameters).
         families: every motion family; seen / unseen: the split (disjoint, covering families).
         scale: (lo, hi) metres, hi = 10 lo.
     """
@@ -32,6 +33,7 @@ class Domain:
     shaped_rest: Callable
     sample_motion: Callable
     pose: Callable
+    motion: type
     families: tuple[str, ...]
     seen: tuple[str, ...]
     unseen: tuple[str, ...]
@@ -40,18 +42,18 @@ class Domain:
 
 def _human() -> Domain:
     from .humanoid import RESOLUTIONS, humanoid
-    from .motions import FAMILIES, SEEN_FAMILIES, UNSEEN_FAMILIES, sample_motion
+    from .motions import FAMILIES, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, sample_motion
     from .pose import pose
     from .shapes import sample_shape, shaped_rest
 
-    return Domain("human", humanoid, tuple(RESOLUTIONS), sample_shape, shaped_rest, sample_motion, pose,
+    return Domain("human", humanoid, tuple(RESOLUTIONS), sample_shape, shaped_rest, sample_motion, pose, Motion,
                   tuple(FAMILIES), tuple(SEEN_FAMILIES), tuple(UNSEEN_FAMILIES), (0.3, 3.0))
 
 
 def _module(name: str) -> Domain:
     m = importlib.import_module(f"data_gen.{name}")
     return Domain(m.NAME, m.template, tuple(m.RESOLUTIONS), m.sample_shape, m.shaped_rest, m.sample_motion,
-                  m.pose, tuple(m.FAMILIES), tuple(m.SEEN_FAMILIES), tuple(m.UNSEEN_FAMILIES), tuple(m.SCALE))
+                  m.pose, m.Motion, tuple(m.FAMILIES), tuple(m.SEEN_FAMILIES), tuple(m.UNSEEN_FAMILIES), tuple(m.SCALE))
 
 
 DOMAINS = ("human", "quadruped", "hand")

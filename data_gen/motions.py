@@ -11,6 +11,7 @@ Dimensions: T frames, J joints.
 """
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -42,6 +43,16 @@ class Motion:
     to_rotations: ClassVar = staticmethod(dofs_to_rotations)
     #: "joint.dof" -> (axis, (low, high) radians): what an exploring motion (data_gen.explore) moves.
     dof_table: ClassVar[dict] = DOFS
+
+    @classmethod
+    def typical_freq(cls, family: str) -> float:
+        """The family's typical frequency, Hz: the `freq` default of its function, read by name."""
+        return float(inspect.signature(cls.library[family]).parameters["freq"].default)
+
+    @classmethod
+    def typical(cls, family: str, **params) -> "Motion":
+        """The family at its typical parameters (amp 1, `typical_freq`, phase 0, side +1), with overrides."""
+        return cls(family, {"amp": 1.0, "freq": cls.typical_freq(family), "phase": 0.0, "side": 1, **params})
 
     def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
@@ -279,7 +290,7 @@ def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES, motion: type
     family = families[rng.integers(len(families))]
     if family == EXPLORE:
         return sample_explore(rng, motion)
-    default_freq = motion.library[family].__defaults__[1]
+    default_freq = motion.typical_freq(family)
     params = {
         "amp": float(rng.uniform(*AMPLITUDE)),
         "freq": float(default_freq * rng.uniform(*FREQUENCY)),

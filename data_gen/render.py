@@ -5,9 +5,7 @@ for tens of thousands of faces and looks the same from a fixed camera.
 """
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.collections import PolyCollection
 
 
 def view_matrix(azimuth: float = 25.0, elevation: float = 10.0) -> np.ndarray:
@@ -29,6 +27,7 @@ def draw_mesh(ax, vertices, faces, colour=(0.55, 0.7, 0.9), azimuth=25.0, elevat
         colour: RGB base colour, or `face_colours` (F, 3) for per-face colours.
         offset: (dx, dy) screen shift in metres, to lay several meshes side by side.
     """
+    from matplotlib.collections import PolyCollection  # matplotlib loads when something is drawn
     v = np.asarray(vertices, dtype=np.float64) @ view_matrix(azimuth, elevation).T
     tri = v[np.asarray(faces)]  # (F, 3, 3)
     normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
@@ -59,6 +58,7 @@ def render_grid(rows, faces, path=None, titles=None, azimuth=25.0, elevation=10.
     Returns:
         The matplotlib Figure.
     """
+    import matplotlib.pyplot as plt
     n_rows, n_cols = len(rows), max(len(r) for r in rows)
     fig, axes = plt.subplots(n_rows, n_cols, figsize=(cell * n_cols, cell * 1.4 * n_rows), squeeze=False)
     boxes = {}

@@ -8,15 +8,16 @@ import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import fast_simplification
 import numpy as np
-import trimesh
-from skimage.measure import marching_cubes
 
 from .atomic import atomic_open
 from .sdf import owner_softmax, primitive_distances, project_to_surface, smooth_union_grid
 from .skeleton import Skeleton
+
+if TYPE_CHECKING:  # the meshing libraries load only when a template is built, not on import
+    import trimesh
 
 #: Bump when meshing or weighting changes, so stale caches are rebuilt, not reused.
 TEMPLATE_VERSION = 3
@@ -71,6 +72,7 @@ class Template:
 
     def edges(self) -> np.ndarray:
         """Unique undirected edges, int64 array of shape (E, 2)."""
+        import trimesh
         return trimesh.Trimesh(self.vertices, self.faces, process=False).edges_unique
 
 
@@ -80,6 +82,9 @@ def cache_dir() -> Path:
 
 
 def _mesh_exact(volume, origin, spacing, num_vertices) -> trimesh.Trimesh:
+    import fast_simplification
+    import trimesh
+    from skimage.measure import marching_cubes
     verts, faces, _, _ = marching_cubes(volume, level=0.0, spacing=(spacing,) * 3)
     mesh = trimesh.Trimesh(verts + origin, faces)  # process=True merges duplicate vertices
     parts = mesh.split(only_watertight=False)
@@ -118,6 +123,7 @@ def _relax(mesh: trimesh.Trimesh, primitives, res: Resolution) -> trimesh.Trimes
     slide the vertices off the finger and toe tips and shrink the bounding box, which the
     centring of every mesh depends on.
     """
+    import trimesh
     v = np.asarray(mesh.vertices, dtype=np.float64)
     faces = np.asarray(mesh.faces)
     laplacian = trimesh.smoothing.laplacian_calculation(mesh, equal_weight=True)
@@ -148,6 +154,7 @@ def skinning_weights(mesh: trimesh.Trimesh, primitives, num_joints, tau, smoothi
     hips, which keeps LBS from pinching the armpit and groin, and never leaks across the
     gap between the thighs.
     """
+    import trimesh
     owners = np.array([p.owner for p in primitives])
     w = owner_softmax(primitive_distances(primitives, mesh.vertices), owners, num_joints, tau)
     laplacian = trimesh.smoothing.laplacian_calculation(mesh, equal_weight=False)
@@ -158,6 +165,7 @@ def skinning_weights(mesh: trimesh.Trimesh, primitives, num_joints, tau, smoothi
 
 def transfer_weights(reference: "Template", vertices: np.ndarray) -> np.ndarray:
     """Weights (N, J) at points near the reference surface: barycentric at the closest point."""
+    import trimesh
     ref = trimesh.Trimesh(reference.vertices, reference.faces, process=False)
     closest, _, tri = trimesh.proximity.closest_point(ref, vertices)
     bary = trimesh.triangles.points_to_barycentric(ref.triangles[tri], closest)

@@ -7,11 +7,11 @@ A re-interpretation, not a reproduction: the official LART repository holds no c
 """
 from .checkpoint import CheckpointError, load_model, save_checkpoint
 from .config import LARTConfig
-from .evaluate import evaluate
+from .evaluation import evaluate
 from .inference import denoise, interpolate, load_pretrained, transfer
 from .losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 from .model import LART
-from .train import TrainConfig, train
+from .training import TrainConfig, train
 
 __all__ = [
     "LART", "LARTConfig", "TrainConfig", "train", "evaluate", "transfer", "interpolate", "denoise",

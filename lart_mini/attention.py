@@ -21,6 +21,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .config import LARTConfig
+
 
 @torch.no_grad()
 def farthest_point_indices(xyz: torch.Tensor, k: int) -> torch.Tensor:
@@ -87,8 +89,9 @@ class CrossAttention(nn.Module):
         max_keys: above this many driving vertices, attend to a farthest-point subsample.
     """
 
-    def __init__(self, channels: int, key_dim: int = 64, chunk: int = 1024,
-                 max_keys: int = 2048) -> None:
+    # Defaults are LARTConfig's, so a layer built alone behaves as the one inside LART.
+    def __init__(self, channels: int, key_dim: int = LARTConfig.key_dim, chunk: int = LARTConfig.attention_chunk,
+                 max_keys: int = LARTConfig.max_keys) -> None:
         super().__init__()
         self.chunk = chunk
         self.max_keys = max_keys

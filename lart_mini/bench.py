@@ -34,11 +34,11 @@ from data_gen.shapes import Shape
 
 from .checkpoint import load_model
 from .config import LARTConfig
-from .evaluate import evaluate
+from .evaluation import evaluate
 from .flops import matmul_rate, model_flops
 from .inference import denoise, interpolate, transfer
 from .losses import pmd
-from .train import TrainConfig, pick_device, train
+from .training import TrainConfig, pick_device, train
 from .train_speed import measure as measure_training
 from .train_speed import throughput_markdown
 

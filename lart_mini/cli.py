@@ -1,6 +1,8 @@
 """The `lart-mini` command: generate data, train, evaluate, demo.
 
-Errors a user can cause are printed as one line and exit with status 2, no traceback.
+Errors a user can cause (an `InputError`, a bad checkpoint, a missing or existing file) are
+printed as one line and exit with status 2, no traceback; anything else is a bug and shows
+its traceback.
 """
 from __future__ import annotations
 
@@ -9,6 +11,9 @@ import json
 import sys
 from dataclasses import asdict
 from pathlib import Path
+
+from .checkpoint import CheckpointError
+from .validate import InputError
 
 
 def _generate(args) -> int:
@@ -47,13 +52,17 @@ def _resolve_config(name: str) -> Path:
 def _train(args) -> int:
     from dataclasses import replace
 
-    from .train import load_run_config, train
+    from .training import load_run_config, train
 
     import torch
 
     if args.threads:
         torch.set_num_threads(args.threads)
-    model_config, train_config = load_run_config(_resolve_config(args.config))
+    path = _resolve_config(args.config)
+    try:
+        model_config, train_config = load_run_config(path)
+    except (ValueError, TypeError, KeyError) as err:  # a config file the user wrote or edited
+        raise InputError(f"{path}: {err}") from err
     if args.steps is not None:
         train_config = replace(train_config, steps=args.steps)
     if args.device is not None:
@@ -67,9 +76,9 @@ def _evaluate(args) -> int:
     import json
 
     from .checkpoint import load_model
-    from .evaluate import evaluate, release_evaluation, report
+    from .evaluation import evaluate, release_evaluation, report
     from .inference import CHECKPOINTS, PRETRAINED
-    from .train import pick_device
+    from .training import pick_device
 
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
@@ -93,7 +102,7 @@ def _release(args) -> int:
     import shutil
 
     from .checkpoint import load_model, save_checkpoint
-    from .evaluate import release_evaluation, report
+    from .evaluation import release_evaluation, report
     from .inference import CHECKPOINTS
 
     run = Path(args.run)
@@ -149,18 +158,14 @@ def _read_driving(args):
     from .meshio import load_mesh, load_sequence
 
     if args.motion:
-        import importlib
-
         from data_gen import domain
         from data_gen.motions import frame_times
 
         dom = domain(args.domain)
         if args.motion not in dom.families:
-            raise ValueError(f"--motion must be one of {', '.join(sorted(dom.families))} for the {dom.name}, "
+            raise InputError(f"--motion must be one of {', '.join(sorted(dom.families))} for the {dom.name}, "
                              f"got {args.motion!r}")
-        module = importlib.import_module("data_gen.motions" if dom.name == "human" else f"data_gen.{dom.name}")
-        family = module.FAMILIES[args.motion]
-        motion = module.Motion(args.motion, {"amp": 1.0, "freq": family.__defaults__[1], "phase": 0.0, "side": 1})
+        motion = dom.motion.typical(args.motion)
         template = dom.template("small")
         shape = dom.sample_shape(np.random.default_rng(0))  # a fixed body of the shape space
         return dom.pose(template, shape, motion, frame_times(args.frames)).astype(np.float32), template.faces
@@ -172,7 +177,7 @@ def _read_driving(args):
 
         frames = read_glb_frames(path)
         return frames, load_mesh(path).faces
-    raise ValueError(f"--driving must be a folder of frames or an animated .glb (from lart-mini transfer), got {path}")
+    raise InputError(f"--driving must be a folder of frames or an animated .glb (from lart-mini transfer), got {path}")
 
 
 def _transfer(args) -> int:
@@ -184,10 +189,10 @@ def _transfer(args) -> int:
     from .meshio import load_mesh
 
     if bool(args.driving) == bool(args.motion):
-        raise ValueError("give exactly one of --driving (your frames) or --motion (a built-in motion)")
+        raise InputError("give exactly one of --driving (your frames) or --motion (a built-in motion)")
     out = Path(args.out)
     if out.suffix.lower() not in (".glb", ".gif", "") or (out.suffix == "" and out.is_file()):
-        raise ValueError(f"--out must end in .glb or .gif, or name a folder for an OBJ sequence, got {out}")
+        raise InputError(f"--out must end in .glb or .gif, or name a folder for an OBJ sequence, got {out}")
     if out.exists() and not args.force and (out.is_file() or any(out.glob("frame_*.obj"))):
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     driving, _ = _read_driving(args)
@@ -240,7 +245,7 @@ def _demo(args) -> int:
     for shape in shapes:
         row = []
         for fam in families:
-            motion = Motion(fam, {"amp": 1.0, "freq": FAMILIES[fam].__defaults__[1], "phase": 1.2, "side": 1})
+            motion = Motion.typical(fam, phase=1.2)
             row.append(pose(template, shape, motion, [0.4])[0])
         rows.append(row)
         titles.append([f"{fam}, {shape.height:.2f} m" for fam in families])
@@ -355,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
         warnings.showwarning = one_line
         try:
             return args.func(args)
-        except (ValueError, FileExistsError, FileNotFoundError, IndexError, KeyError) as err:
+        except (InputError, CheckpointError, FileExistsError, FileNotFoundError) as err:
             print(f"lart-mini {args.command}: error: {err}", file=sys.stderr)
             return 2
 

@@ -21,7 +21,7 @@ import torch
 from .checkpoint import load_model
 from .flops import model_flops
 from .inference import _window_starts, transfer
-from .train import pick_device
+from .training import pick_device
 
 
 def _status_kib(field: str) -> int | None:

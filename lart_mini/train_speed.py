@@ -9,11 +9,11 @@ Glossary: B batch, S decoded target vertices.
 """
 from __future__ import annotations
 
-import importlib
 import time
 
 import torch
 
+from . import training
 from .config import LARTConfig
 from .flops import matmul_rate
 from .model import LART
@@ -30,13 +30,12 @@ def training_throughput(decode_vertices=(0, 400), steps: int = 6, warmup: int = 
         rows {"decode_vertices", "data_s", "model_s", "step_s", "samples_per_s"}; seconds
         per step, samples = windows of `TrainConfig.frames` frames.
     """
-    train = importlib.import_module("lart_mini.train")  # the package's `train` is the function
-    tc = train.TrainConfig(batch_size=batch_size, explore_prob=explore_prob, seed=seed)
-    phase1, phase2 = train._datasets(tc)
+    tc = training.TrainConfig(batch_size=batch_size, explore_prob=explore_prob, seed=seed)
+    phase1, phase2 = training._datasets(tc)
     data_times, batches = [], []
     for step in range(warmup + steps):
         start = time.perf_counter()
-        batches.append(train.batch_for_step(phase2 if step % 2 else phase1, step, batch_size))
+        batches.append(training.batch_for_step(phase2 if step % 2 else phase1, step, batch_size))
         data_times.append(time.perf_counter() - start)
     data_s = _median(data_times[warmup:])
     rows = []
@@ -48,7 +47,7 @@ def training_throughput(decode_vertices=(0, 400), steps: int = 6, warmup: int = 
         times = []
         for step, batch in enumerate(batches):
             start = time.perf_counter()
-            terms = train.training_loss(model, batch, step % 2 == 1, generator, S)
+            terms = training.training_loss(model, batch, step % 2 == 1, generator, S)
             optim.zero_grad(set_to_none=True)
             terms["total"].backward()
             optim.step()

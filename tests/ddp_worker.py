@@ -8,9 +8,10 @@ import sys
 import torch
 
 from lart_mini.config import LARTConfig
-from lart_mini.train import TrainConfig, train_model
+from lart_mini.training import TrainConfig, train_model
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
+
 # Phase 1 only (phase2_start=1): no per-sample random alpha, so two ranks of B=1 must match
 # one process of B=2 up to float rounding.
 CONFIG = TrainConfig(steps=3, batch_size=1, lr=1e-2, phase2_start=1.0, log_every=1, checkpoint_every=10,

@@ -111,7 +111,7 @@ def test_cuda_transfer_matches_the_cpu():
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
 def test_cuda_training_runs(tmp_path):
-    from lart_mini.train import TrainConfig, train_model
+    from lart_mini.training import TrainConfig, train_model
 
     model, ckpt = train_model(LARTConfig(channels=16, encoder_widths=(8, 8), temporal_heads=2),
                               TrainConfig(steps=2, batch_size=2, device="cuda"), tmp_path / "run", progress=False)

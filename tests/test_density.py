@@ -11,7 +11,8 @@ from lart_mini.checkpoint import load_model, save_checkpoint
 from lart_mini.density import surface_weights, vertex_areas
 from lart_mini.encoder import vertex_instance_norm
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
+
 CONFIG = TripletConfig(split="seen")
 
 

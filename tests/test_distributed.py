@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from lart_mini.config import LARTConfig
-from lart_mini.train import batch_indices, train_model
+from lart_mini.training import batch_indices, train_model
 
 sys.path.insert(0, str(Path(__file__).parent))
 from ddp_worker import CONFIG, TINY  # noqa: E402

@@ -9,10 +9,10 @@ from data_gen import DOMAINS, TripletConfig, domain, make_triplet
 from lart_mini import LARTConfig
 from lart_mini.checkpoint import load_model
 from lart_mini.cli import _resolve_config
-from lart_mini.evaluate import evaluate
-from lart_mini.train import load_run_config, train
+from lart_mini.evaluation import evaluate
+from lart_mini.training import load_run_config, train
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
 
 
 @pytest.mark.parametrize("name", DOMAINS)

@@ -255,7 +255,7 @@ def test_posed_hands_stay_whole_and_inside_scale(tmpl, family):
        phase=st.floats(0, 2 * np.pi), side=st.sampled_from([-1, 1]), start=st.floats(0, 8))
 def test_any_shape_and_motion_in_range_gives_a_finite_non_degenerate_hand(tmpl, shape, family, amp, freq, phase,
                                                                           side, start):
-    motion = hand.Motion(family, {"amp": amp, "freq": hand.FAMILIES[family].__defaults__[1] * freq,
+    motion = hand.Motion(family, {"amp": amp, "freq": hand.Motion.typical_freq(family) * freq,
                                   "phase": phase, "side": side})
     frames = hand.pose(tmpl, shape, motion, frame_times(3, start=start))
     assert frames.shape == (3, 1200, 3) and np.isfinite(frames).all()

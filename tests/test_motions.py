@@ -20,7 +20,21 @@ def test_library_and_split():
     assert len(FAMILIES) >= 12
     assert set(SEEN_FAMILIES) | set(UNSEEN_FAMILIES) == set(FAMILIES)
     assert not set(SEEN_FAMILIES) & set(UNSEEN_FAMILIES)
-    assert FAMILIES["walk"].__defaults__ is not None
+
+
+
+@pytest.mark.parametrize("name", ["human", "quadruped", "hand"])
+def test_every_family_has_a_typical_motion(name):
+    from data_gen import domain
+
+    dom = domain(name)
+    for family in dom.families:
+        freq = dom.motion.typical_freq(family)
+        assert 0.05 < freq < 5  # Hz: a body's movement, not a vibration
+        m = dom.motion.typical(family, phase=0.5)
+        assert m.params == {"amp": 1.0, "freq": freq, "phase": 0.5, "side": 1} and m.family == family
+    with pytest.raises(KeyError):
+        dom.motion.typical_freq("moonwalk")
 
 
 @pytest.mark.parametrize("family", sorted(FAMILIES))

@@ -42,7 +42,7 @@ def _shapes(seed, n_extreme=4, n_sampled=3):
 def _widest(family, seed, n=4):
     """Motions at the widest amplitude, the slowest and fastest speeds, random phases, both sides."""
     rng = np.random.default_rng(seed)
-    default = q.FAMILIES[family].__defaults__[1]
+    default = q.Motion.typical_freq(family)
     return [q.Motion(family, {"amp": AMPLITUDE[1], "freq": default * FREQUENCY[k % 2],
                               "phase": float(rng.uniform(0, 2 * np.pi)), "side": 1 - 2 * (k // 2 % 2)})
             for k in range(n)]
@@ -222,7 +222,7 @@ def test_split_covers_the_families():
     for families in (q.SEEN_FAMILIES, q.UNSEEN_FAMILIES):
         for _ in range(20):
             m = q.sample_motion(rng, families)
-            default = q.FAMILIES[m.family].__defaults__[1]
+            default = q.Motion.typical_freq(m.family)
             assert m.family in families and AMPLITUDE[0] <= m.params["amp"] <= AMPLITUDE[1]
             assert FREQUENCY[0] * default <= m.params["freq"] <= FREQUENCY[1] * default
             assert 0 <= m.params["phase"] < 2 * np.pi and m.params["side"] in (-1, 1)
@@ -303,7 +303,7 @@ def test_same_seed_same_shape_and_motion(tmpl):
        side=st.sampled_from([-1, 1]))
 def test_any_shape_family_and_time_gives_a_sound_mesh(tmpl, z, family, times, amp, speed, phase, side):
     shape = q.QuadrupedShape(**{k: m + sd * zi for (k, (m, sd)), zi in zip(q.DISTRIBUTION.items(), z)})
-    motion = q.Motion(family, {"amp": amp, "freq": q.FAMILIES[family].__defaults__[1] * speed,
+    motion = q.Motion(family, {"amp": amp, "freq": q.Motion.typical_freq(family) * speed,
                                "phase": phase, "side": side})
     posed = q.pose(tmpl, shape, motion, np.array(times))
     assert posed.shape == (len(times), tmpl.num_vertices, 3) and posed.dtype == np.float64

@@ -19,9 +19,10 @@ from data_gen.motions import AMPLITUDE, FREQUENCY, frame_times
 from data_gen.shapes import DISTRIBUTION, TRUNCATION, Shape
 from lart_mini import LARTConfig
 from lart_mini.checkpoint import read_checkpoint
-from lart_mini.train import TrainConfig, train
+from lart_mini.training import TrainConfig, train
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
+
 STEPS = 60
 
 
@@ -89,7 +90,7 @@ def _shapes():
        start=st.floats(0, 4))
 def test_any_shape_and_motion_in_range_gives_a_finite_non_degenerate_mesh(shape, family, amp, freq, phase, side, start):
     template = humanoid("small")
-    motion = Motion(family, {"amp": amp, "freq": FAMILIES[family].__defaults__[1] * freq, "phase": phase, "side": side})
+    motion = Motion(family, {"amp": amp, "freq": Motion.typical_freq(family) * freq, "phase": phase, "side": side})
     frames = pose(template, shape, motion, frame_times(3, start=start))
     assert frames.shape == (3, len(template.vertices), 3) and np.isfinite(frames).all()
     tri = frames[:, template.faces]                                             # (T, F, 3, 3)

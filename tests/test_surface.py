@@ -6,11 +6,12 @@ import pytest
 import torch
 
 from lart_mini import LART, LARTConfig
-from lart_mini.evaluate import bootstrap_ci, evaluate
+from lart_mini.evaluation import bootstrap_ci, evaluate
 from lart_mini.losses import pmd
 from lart_mini.surface import edge_distortion, face_normals, normal_error_deg
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
+
 TRI = torch.tensor([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], dtype=torch.float64)
 ONE_FACE = torch.tensor([[0, 1, 2]])
 
@@ -162,7 +163,7 @@ def test_evaluate_reports_surface_metrics_and_a_pmd_interval():
 
 
 def test_evaluate_reports_each_family_and_bodies_that_are_not_the_template():
-    from lart_mini.evaluate import evaluate_bodies, report
+    from lart_mini.evaluation import evaluate_bodies, report
 
     scored = evaluate(_tiny_model(), "unseen", samples=4, batch_size=2)
     fams = scored["families"]

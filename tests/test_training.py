@@ -7,12 +7,12 @@ import torch
 from lart_mini import LART, LARTConfig
 from lart_mini.checkpoint import CheckpointError, load_model, read_checkpoint, save_checkpoint
 from lart_mini.cli import main as cli
-from lart_mini.evaluate import evaluate
+from lart_mini.evaluation import evaluate
 from lart_mini.inference import interpolate, transfer
 from lart_mini.losses import pmd
-from lart_mini.train import TrainConfig, batch_for_step, load_run_config, pick_device, train, _datasets
+from lart_mini.training import TrainConfig, batch_for_step, load_run_config, pick_device, train, _datasets
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
 
 
 def _tiny_model(**kw):
@@ -107,11 +107,7 @@ def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path, dec
 
 def _train_until(mc, tc, out, stop_after):
     """Run `train` and kill it (an exception) right after the checkpoint at `stop_after`."""
-    import importlib
-
-    # importlib, not `import lart_mini.train`: the package exports the function train,
-    # which shadows the module's name as an attribute.
-    train_module = importlib.import_module("lart_mini.train")
+    import lart_mini.training as train_module
 
     real_save = train_module.save_checkpoint
 

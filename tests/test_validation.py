@@ -139,3 +139,21 @@ def test_cli_answers_bad_meshes_in_one_line(tmp_path, capsys):
     assert code == 2 and "--motion must be one of" in capsys.readouterr().err
     code = cli(["transfer", "--target", str(bad), "--out", str(tmp_path / "o.glb")])
     assert code == 2 and "exactly one of --driving" in capsys.readouterr().err
+
+
+def test_cli_shows_a_bug_as_a_traceback_and_a_bad_config_in_one_line(tmp_path, capsys, monkeypatch):
+    import lart_mini.training as training
+
+    def broken(*args, **kwargs):
+        raise KeyError("an internal bug")
+
+    monkeypatch.setattr(training, "train", broken)
+    config = tmp_path / "run.json"
+    config.write_text('{"model": {"channels": 8, "encoder_widths": [6, 7], "key_dim": 5, "temporal_heads": 2}, '
+                      '"train": {"steps": 1}}')
+    with pytest.raises(KeyError, match="an internal bug"):  # not hidden behind exit 2
+        cli(["train", "--config", str(config), "--out", str(tmp_path / "run"), "--quiet"])
+    config.write_text('{"model": {}, "train": {"stepz": 1}}')
+    code = cli(["train", "--config", str(config), "--out", str(tmp_path / "run"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "stepz" in err and str(config) in err

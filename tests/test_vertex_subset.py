@@ -6,10 +6,10 @@ import torch
 from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini import LART, LARTConfig
 from lart_mini.losses import pmd, reconstruction_loss
-from lart_mini.train import training_loss
+from lart_mini.training import training_loss
 from lart_mini.vertex_subset import batch_subset, gather_vertices, ring_subset
 
-TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+from helpers import TINY
 
 
 @pytest.fixture(scope="module")

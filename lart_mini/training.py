@@ -29,6 +29,7 @@ from .checkpoint import config_of, read_checkpoint, save_checkpoint
 from .config import LOSS_FIELDS, LARTConfig
 from .losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 from .model import LART
+from .validate import InputError
 from .vertex_subset import batch_subset, gather_vertices
 
 
@@ -224,14 +225,14 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         # Settings added since the run started count as their defaults.
         saved = {**_jsonable(TrainConfig()), **payload["train_config"]}
         if payload["config"] != model_config.to_dict() or saved != _jsonable(tc):
-            raise ValueError(f"{ckpt_path} was trained with other settings; resume with the same config")
+            raise InputError(f"{ckpt_path} was trained with other settings; resume with the same config")
         model.load_state_dict(payload["model"])
         optim.load_state_dict(payload["optimizer"])
         sched.load_state_dict(payload["scheduler"])
         generator.set_state(payload["generator"])
         step, elapsed = payload["step"], payload["metrics"].get("elapsed_s", 0.0)
         if payload["metrics"].get("world_size", 1) != world:
-            raise ValueError(f"{ckpt_path} was trained on {payload['metrics'].get('world_size', 1)} processes; "
+            raise InputError(f"{ckpt_path} was trained on {payload['metrics'].get('world_size', 1)} processes; "
                              f"resume it on as many (this is {world}), or the data shards would change")
         if rank == 0:
             _truncate_log(log_path, step)
@@ -293,7 +294,7 @@ def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -
         theirs.pop(name), ours.pop(name)
     if theirs != ours:
         diff = sorted(k for k in ours if theirs[k] != ours[k])
-        raise ValueError(f"init_from {path} holds a model with another config ({', '.join(diff)} differ); "
+        raise InputError(f"init_from {path} holds a model with another config ({', '.join(diff)} differ); "
                          f"fine-tune with the same model settings")
     model.load_state_dict(payload["model"])
 
