@@ -118,9 +118,14 @@ class Triplet:
     info: dict
 
 
+def bbox_centre(vertices: np.ndarray) -> np.ndarray:
+    """Bounding-box centres (..., 1, 3) of meshes (..., N, 3)."""
+    return (vertices.max(axis=-2, keepdims=True) + vertices.min(axis=-2, keepdims=True)) / 2
+
+
 def centre(vertices: np.ndarray) -> np.ndarray:
     """Centre each mesh (..., N, 3) on its bounding-box centre (NPT's protocol)."""
-    return vertices - (vertices.max(axis=-2, keepdims=True) + vertices.min(axis=-2, keepdims=True)) / 2
+    return vertices - bbox_centre(vertices)
 
 
 def _train_pool(seed: int, dom):

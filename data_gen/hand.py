@@ -223,11 +223,6 @@ def dofs_to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarra
 # ---- motion families ------------------------------------------------------------------
 # Each takes times (T,) and its parameters and returns ({dof: (T,) radians}, root (T, 3) m).
 
-def _cycle(t, freq, phase):
-    """0 .. 1 and back, smoothly, once per period (a raised cosine)."""
-    return 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
-
-
 def _step(x):
     """A C2 smooth step from 0 (x <= 0) to 1 (x >= 1)."""
     x = np.clip(x, 0.0, 1.0)
@@ -251,14 +246,14 @@ def _tuck(d, c):
 
 
 def fist(t, amp=1.0, freq=0.5, phase=0.0, side=1):
-    d = _tuck({}, amp * _cycle(t, freq, phase))
+    d = _tuck({}, amp * motions.raised_cosine(t, freq, phase))
     for i, f in enumerate(("pinky", "ring", "middle", "index")):  # the pinky leads, a little
-        _curl(d, f, amp * _cycle(t - 0.06 * i, freq, phase), 1.45, 1.7, 1.0)
+        _curl(d, f, amp * motions.raised_cosine(t - 0.06 * i, freq, phase), 1.45, 1.7, 1.0)
     return d, np.zeros((len(t), 3))
 
 
 def point(t, amp=1.0, freq=0.4, phase=0.0, side=1):
-    c = amp * _cycle(t, freq, phase)
+    c = amp * motions.raised_cosine(t, freq, phase)
     d = _tuck({"index_mcp.flex": 0.1 * c, "index_pip.flex": 0.05 * c, "wrist.flex": 0.2 * c,
                "wrist.deviate": 0.1 * side * c}, c)
     for f in ("middle", "ring", "pinky"):
@@ -268,7 +263,7 @@ def point(t, amp=1.0, freq=0.4, phase=0.0, side=1):
 
 def grasp(t, amp=1.0, freq=0.4, phase=0.0, side=1):
     """A cylindrical power grasp (a ~4 cm bar), the thumb opposed around it."""
-    c = amp * _cycle(t, freq, phase)
+    c = amp * motions.raised_cosine(t, freq, phase)
     d = _thumb({"wrist.flex": -0.2 * c, "wrist.deviate": 0.15 * c}, c, 0.7, 0.5, 0.45, 0.1, 0.6)
     for f in FINGERS:
         _curl(d, f, c, 0.9, 1.15, 0.6)
@@ -276,7 +271,7 @@ def grasp(t, amp=1.0, freq=0.4, phase=0.0, side=1):
 
 
 def spread(t, amp=1.0, freq=0.5, phase=0.0, side=1):
-    c = amp * _cycle(t, freq, phase)  # 0: fingers together .. 1: splayed, and a little extended
+    c = amp * motions.raised_cosine(t, freq, phase)  # 0: fingers together .. 1: splayed, and a little extended
     d = {"index_mcp.abduct": -0.17 + 0.5 * c, "middle_mcp.abduct": -0.02 + 0.06 * c,
          "ring_mcp.abduct": -0.15 + 0.42 * c, "pinky_mcp.abduct": -0.3 + 0.7 * c, "thumb_cmc.flex": 0.15 - 0.55 * c}
     d.update({f"{f}_mcp.flex": 0.1 - 0.3 * c for f in FINGERS})
@@ -310,7 +305,7 @@ def count(t, amp=1.0, freq=0.25, phase=0.0, side=1):
 
 def pinch(t, amp=1.0, freq=0.5, phase=0.0, side=1):
     """The thumb and index tips meet, the other fingers follow loosely."""
-    c = amp * _cycle(t, freq, phase)
+    c = amp * motions.raised_cosine(t, freq, phase)
     d = _curl(_thumb({}, c, 0.55, 0.35, 0.3, 0.05, 0.7), "index", c, 0.75, 0.9, 0.5)
     for f, k in (("middle", 0.4), ("ring", 0.5), ("pinky", 0.6)):
         _curl(d, f, c, k, 0.8 * k, 0.5 * k)

@@ -73,6 +73,11 @@ class Motion:
         return self.to_rotations(self.dofs(times), len(times))
 
 
+def raised_cosine(t: np.ndarray, freq: float, phase: float) -> np.ndarray:
+    """0 -> 1 -> 0 once per period: 0.5 - 0.5 cos(2 pi freq t + phase), shape of t (the families' one-shot cycle)."""
+    return 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
+
+
 def frame_times(num_frames: int, start: float = 0.0, step: int = 1) -> np.ndarray:
     """Times (T,) in seconds of `num_frames` frames at 30 fps, every `step`-th frame."""
     return start + np.arange(num_frames) * step / FPS
@@ -124,7 +129,7 @@ def run(t, amp=1.0, freq=1.35, phase=0.0, side=1):
 
 
 def jumping_jacks(t, amp=1.0, freq=0.8, phase=0.0, side=1):
-    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)   # 0 closed .. 1 open
+    c = raised_cosine(t, freq, phase)   # 0 closed .. 1 open
     d = {
         "left_shoulder.abduct": -0.55 + 2.45 * amp * c,
         "right_shoulder.abduct": -0.55 + 2.45 * amp * c,
@@ -137,7 +142,7 @@ def jumping_jacks(t, amp=1.0, freq=0.8, phase=0.0, side=1):
 
 
 def squat(t, amp=1.0, freq=0.4, phase=0.0, side=1):
-    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)   # 0 standing .. 1 down
+    c = raised_cosine(t, freq, phase)   # 0 standing .. 1 down
     d = {
         "left_hip.flex": 1.5 * amp * c, "right_hip.flex": 1.5 * amp * c,
         "left_knee.flex": 1.8 * amp * c, "right_knee.flex": 1.8 * amp * c,
@@ -211,7 +216,7 @@ def side_bend(t, amp=1.0, freq=0.35, phase=0.0, side=1):
 
 def lunge(t, amp=1.0, freq=0.35, phase=0.0, side=1):
     me, other = _lr(side)
-    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
+    c = raised_cosine(t, freq, phase)
     d = {
         me + "hip.flex": 1.2 * amp * c, me + "knee.flex": 1.3 * amp * c,
         other + "hip.flex": -0.4 * amp * c, other + "knee.flex": 1.2 * amp * c,
@@ -239,7 +244,7 @@ def kick(t, amp=1.0, freq=0.6, phase=0.0, side=1):
 
 
 def bow(t, amp=1.0, freq=0.3, phase=0.0, side=1):
-    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
+    c = raised_cosine(t, freq, phase)
     d = {
         "pelvis.flex": 0.8 * amp * c, "spine1.flex": 0.25 * amp * c, "spine2.flex": 0.2 * amp * c,
         "neck.flex": 0.3 * amp * c,

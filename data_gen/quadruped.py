@@ -295,7 +295,7 @@ def gallop(t, amp=1.0, freq=1.6, phase=0.0, side=1):
 
 
 def sit(t, amp=1.0, freq=0.25, phase=0.0, side=1):
-    c = 0.5 - 0.5 * np.cos(2 * np.pi * freq * t + phase)
+    c = motions.raised_cosine(t, freq, phase)
     c = c * c * (3 - 2 * c)  # linger sitting and standing
     pitch = 0.55 * amp * c  # the body tips nose-up about the pelvis
     # the hind legs fold under, the forelegs stay upright, the head stays level

@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from .config import LARTConfig
+from .losses import centre
 
 
 @torch.no_grad()
@@ -41,8 +42,7 @@ def farthest_point_indices(xyz: torch.Tensor, k: int) -> torch.Tensor:
         LongTensor of shape (M, k), indices into N.
     """
     M, N, _ = xyz.shape
-    centre = (xyz.amin(dim=1) + xyz.amax(dim=1)) / 2  # (M, 3)
-    current = (xyz - centre[:, None]).square().sum(-1).argmax(dim=1, keepdim=True)  # (M, 1)
+    current = centre(xyz).square().sum(-1).argmax(dim=1, keepdim=True)  # (M, 1): farthest from the bbox centre
     chosen = torch.empty(M, k, dtype=torch.long, device=xyz.device)
     chosen[:, :1] = current
     # Coordinate-major copy: each step is then a few contiguous vector ops, about twice

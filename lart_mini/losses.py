@@ -138,9 +138,14 @@ def latent_metric_loss(pred_interp: torch.Tensor, gt_start: torch.Tensor, gt_end
     return rel[:, off_diagonal].mean()
 
 
+def bbox_centre(x: torch.Tensor) -> torch.Tensor:
+    """Bounding-box centres (..., 1, 3) of meshes (..., N, 3): the midpoint of the min and max corners."""
+    return (x.amin(dim=-2, keepdim=True) + x.amax(dim=-2, keepdim=True)) / 2
+
+
 def centre(x: torch.Tensor) -> torch.Tensor:
     """Centre meshes (..., N, 3) on their own bounding-box centres (NPT's protocol)."""
-    return x - (x.amin(dim=-2, keepdim=True) + x.amax(dim=-2, keepdim=True)) / 2  # (..., N, 3)
+    return x - bbox_centre(x)  # (..., N, 3)
 
 
 def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.Tensor:

@@ -16,6 +16,7 @@ import textwrap
 
 import numpy as np
 
+from data_gen.dataset import bbox_centre
 from data_gen.render import draw_mesh
 
 #: Colours of the three roles, shared by widgets and stills.
@@ -31,8 +32,7 @@ def _float32(a) -> np.ndarray:
 
 
 def _bbox_centre(vertices) -> np.ndarray:
-    v = np.asarray(vertices, dtype=np.float64)
-    return (v.max(axis=0) + v.min(axis=0)) / 2
+    return bbox_centre(np.asarray(vertices, dtype=np.float64))[0]  # (3,)
 
 
 def _check_mesh(vertices, faces, what="mesh") -> tuple[np.ndarray, np.ndarray]:
