@@ -35,7 +35,7 @@ from data_gen.shapes import Shape
 from .checkpoint import load_model
 from .config import LARTConfig
 from .evaluation import evaluate
-from .flops import matmul_rate, model_flops
+from .flops import matmul_rate
 from .inference import denoise, interpolate, transfer
 from .losses import pmd
 from .training import TrainConfig, pick_device, train

@@ -72,6 +72,16 @@ def config_of(payload: dict) -> LARTConfig:
     return LARTConfig.from_dict({"norm_weights": "vertex", "reconstruction": "raw", **payload["config"]})
 
 
+def train_config_of(payload: dict) -> dict:
+    """The training settings a checkpoint records: a run's own, or a released one's (under metrics)."""
+    return payload.get("train_config") or payload.get("metrics", {}).get("train_config") or {}
+
+
+def domain_of(payload: dict) -> str:
+    """The body domain a checkpoint was trained on ("human" when it does not say)."""
+    return train_config_of(payload).get("domain", "human")
+
+
 def load_model(path: str | Path, map_location: str | torch.device = "cpu") -> tuple[LART, dict]:
     """Rebuild the model from a checkpoint's config and weights; returns (model in eval mode, payload)."""
     payload = read_checkpoint(path, map_location)

@@ -75,14 +75,14 @@ def _train(args) -> int:
 def _evaluate(args) -> int:
     import json
 
-    from .checkpoint import load_model
+    from .checkpoint import domain_of, load_model
     from .evaluation import evaluate, release_evaluation, report
     from .inference import CHECKPOINTS, PRETRAINED
     from .training import pick_device
 
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
-    body = (payload.get("train_config") or payload["metrics"].get("train_config") or {}).get("domain", "human")
+    body = domain_of(payload)
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples)
@@ -101,7 +101,7 @@ def _release(args) -> int:
     import json
     import shutil
 
-    from .checkpoint import load_model, save_checkpoint
+    from .checkpoint import domain_of, load_model, save_checkpoint
     from .evaluation import release_evaluation, report
     from .inference import CHECKPOINTS
 
@@ -111,7 +111,7 @@ def _release(args) -> int:
     if out.exists() and not args.force:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     model, payload = load_model(run / "last.pt")
-    body = (payload.get("train_config") or {}).get("domain", "human")
+    body = domain_of(payload)
     metrics = {"elapsed_s": payload["metrics"].get("elapsed_s"), "train_config": payload.get("train_config"),
                **release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples)}
@@ -185,7 +185,7 @@ def _transfer(args) -> int:
 
     from .checkpoint import load_model
     from .export import export_glb, export_obj_sequence
-    from .inference import CHECKPOINTS, PRETRAINED, transfer
+    from .inference import pretrained_for, transfer
     from .meshio import load_mesh
 
     if bool(args.driving) == bool(args.motion):
@@ -199,8 +199,7 @@ def _transfer(args) -> int:
     target = load_mesh(args.target)
     from data_gen import domain
 
-    default = CHECKPOINTS / (PRETRAINED if args.domain == "human" else f"{args.domain}_small.pt")
-    model, _ = load_model(args.checkpoint or default)
+    model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
     frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":

@@ -19,6 +19,11 @@ CHECKPOINTS = Path(str(resources.files("lart_mini") / "checkpoints"))
 PRETRAINED = "lart_small.pt"
 
 
+def pretrained_for(domain: str = "human") -> Path:
+    """The shipped checkpoint of a body domain: lart_small.pt for the human, <domain>_small.pt otherwise."""
+    return CHECKPOINTS / (PRETRAINED if domain == "human" else f"{domain}_small.pt")
+
+
 def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") -> LART:
     """The checkpoint shipped with the package (trained by a committed config), in eval mode."""
     return load_model(CHECKPOINTS / name, map_location=device)[0]

@@ -1,6 +1,5 @@
 """Surface weights: instance-norm statistics are surface integrals, so meshing density does not
 decide the features (and vertex order still does not matter)."""
-import numpy as np
 import pytest
 import torch
 

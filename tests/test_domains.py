@@ -3,7 +3,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import torch
 
 from data_gen import DOMAINS, TripletConfig, domain, make_triplet
 from lart_mini import LARTConfig
@@ -32,7 +31,8 @@ def test_every_domain_gives_exact_triplets_in_its_size_range(name):
         assert s.info["driving_shape"] != s.info["target_shape"]
 
 
-def test_domains_draw_different_samples_and_the_human_is_unchanged_by_them():
+def test_domains_draw_different_samples_and_refuse_unknown_names():
+    # (that adding domains left the human's samples as they were is test_data_contract's golden record)
     a = make_triplet(TripletConfig(split="seen", domain="quadruped"), 0)
     b = make_triplet(TripletConfig(split="seen", domain="hand"), 0)
     assert a.driving.shape[1] == b.driving.shape[1] == 1200 and not np.allclose(a.driving, b.driving)

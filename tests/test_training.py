@@ -210,9 +210,12 @@ def test_release_writes_weights_log_and_the_full_evaluation(tmp_path, monkeypatc
     assert cli(["release", str(run), "tiny"]) == 2  # never overwritten without --force
 
 
-def test_device_is_chosen_automatically():
-    assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
-    assert pick_device("cpu").type == "cpu"
+def test_auto_device_takes_cuda_only_when_there_is_one(monkeypatch):
+    # both branches on any machine: CUDA is faked present, then absent
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    assert pick_device("auto") == torch.device("cuda") and pick_device("cpu") == torch.device("cpu")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert pick_device("auto") == torch.device("cpu")
 
 
 def test_fine_tuning_starts_from_the_given_checkpoints_weights(tmp_path):
