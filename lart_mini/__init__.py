@@ -5,13 +5,13 @@
 
 A re-interpretation, not a reproduction: the official LART repository holds no code.
 """
-from .checkpoint import CheckpointError, load_model, save_checkpoint
-from .config import LARTConfig
-from .evaluation import evaluate
-from .inference import denoise, interpolate, load_pretrained, transfer
-from .losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
-from .model import LART
-from .training import TrainConfig, train
+from lart_mini.network.config import LARTConfig
+from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
+from lart_mini.network.model import LART
+from lart_mini.pipeline.checkpoint import CheckpointError, load_model, save_checkpoint
+from lart_mini.pipeline.evaluation import evaluate
+from lart_mini.pipeline.inference import denoise, interpolate, load_pretrained, transfer
+from lart_mini.pipeline.training import TrainConfig, train
 
 __all__ = [
     "LART", "LARTConfig", "TrainConfig", "train", "evaluate", "transfer", "interpolate", "denoise",

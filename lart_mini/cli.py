@@ -12,8 +12,8 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from .checkpoint import CheckpointError
-from .validate import InputError
+from lart_mini.meshes.validate import InputError
+from lart_mini.pipeline.checkpoint import CheckpointError
 
 
 def _generate(args) -> int:
@@ -52,7 +52,7 @@ def _resolve_config(name: str) -> Path:
 def _train(args) -> int:
     from dataclasses import replace
 
-    from .training import load_run_config, train
+    from lart_mini.pipeline.training import load_run_config, train
 
     import torch
 
@@ -75,10 +75,10 @@ def _train(args) -> int:
 def _evaluate(args) -> int:
     import json
 
-    from .checkpoint import domain_of, load_model
-    from .evaluation import evaluate, release_evaluation, report
-    from .inference import CHECKPOINTS, PRETRAINED
-    from .training import pick_device
+    from lart_mini.pipeline.checkpoint import domain_of, load_model
+    from lart_mini.pipeline.evaluation import evaluate, release_evaluation, report
+    from lart_mini.pipeline.inference import CHECKPOINTS, PRETRAINED
+    from lart_mini.pipeline.training import pick_device
 
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
@@ -101,9 +101,9 @@ def _release(args) -> int:
     import json
     import shutil
 
-    from .checkpoint import domain_of, load_model, save_checkpoint
-    from .evaluation import release_evaluation, report
-    from .inference import CHECKPOINTS
+    from lart_mini.pipeline.checkpoint import domain_of, load_model, save_checkpoint
+    from lart_mini.pipeline.evaluation import release_evaluation, report
+    from lart_mini.pipeline.inference import CHECKPOINTS
 
     run = Path(args.run)
     dest = CHECKPOINTS
@@ -144,7 +144,7 @@ def _bench_data(args) -> int:
 def _bench_train(args) -> int:
     import torch
 
-    from .train_speed import measure, throughput_markdown
+    from lart_mini.bench.train_speed import measure, throughput_markdown
 
     torch.set_num_threads(args.threads)
     print(throughput_markdown(measure(tuple(args.decode_vertices), steps=args.steps)))
@@ -155,7 +155,7 @@ def _read_driving(args):
     """The driving sequence (T, N1, 3) and its faces: a file, a folder of frames, or a built-in motion."""
     import numpy as np
 
-    from .meshio import load_mesh, load_sequence
+    from lart_mini.meshes.meshio import load_mesh, load_sequence
 
     if args.motion:
         from data_gen import domain
@@ -173,7 +173,7 @@ def _read_driving(args):
     if path.is_dir():
         return load_sequence(path)
     if path.suffix.lower() == ".glb":
-        from .export import read_glb_frames
+        from lart_mini.meshes.export import read_glb_frames
 
         frames = read_glb_frames(path)
         return frames, load_mesh(path).faces
@@ -183,10 +183,10 @@ def _read_driving(args):
 def _transfer(args) -> int:
     import numpy as np
 
-    from .checkpoint import load_model
-    from .export import export_glb, export_obj_sequence
-    from .inference import pretrained_for, transfer
-    from .meshio import load_mesh
+    from lart_mini.pipeline.checkpoint import load_model
+    from lart_mini.meshes.export import export_glb, export_obj_sequence
+    from lart_mini.pipeline.inference import pretrained_for, transfer
+    from lart_mini.meshes.meshio import load_mesh
 
     if bool(args.driving) == bool(args.motion):
         raise InputError("give exactly one of --driving (your frames) or --motion (a built-in motion)")
@@ -205,7 +205,7 @@ def _transfer(args) -> int:
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)
     elif out.suffix.lower() == ".gif":
-        from .export import export_gif
+        from lart_mini.meshes.export import export_gif
 
         export_gif(frames, target.faces, out, fps=args.fps, force=args.force)
     else:
@@ -217,14 +217,14 @@ def _transfer(args) -> int:
 def _bench(args) -> int:
     import torch
 
-    from .bench import run_bench
+    from lart_mini.bench.experiments import run_bench
 
     if args.threads:
         torch.set_num_threads(args.threads)
     out = Path(args.out or f"benchmarks/{args.budget}")
     work = Path(args.work or f"runs/bench-{args.budget}")
     result = run_bench(args.budget, out, work, progress=not args.quiet, force=args.force)
-    from .bench import markdown
+    from lart_mini.bench.experiments import markdown
 
     print(markdown(result))
     print(f"wrote {out / 'bench.md'} and {out / 'bench.json'}")

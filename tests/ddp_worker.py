@@ -7,8 +7,8 @@ import sys
 
 import torch
 
-from lart_mini.config import LARTConfig
-from lart_mini.training import TrainConfig, train_model
+from lart_mini.network.config import LARTConfig
+from lart_mini.pipeline.training import TrainConfig, train_model
 
 from helpers import TINY
 

@@ -6,10 +6,10 @@ import pytest
 import torch
 
 from lart_mini import LART, LARTConfig
-from lart_mini.bench import memory_fit, run_bench
+from lart_mini.bench.experiments import memory_fit, run_bench
 from lart_mini.cli import main as cli
-from lart_mini.flops import model_flops
-from lart_mini.inference import transfer
+from lart_mini.bench.flops import model_flops
+from lart_mini.pipeline.inference import transfer
 
 MATMULS = ("aten::mm", "aten::addmm", "aten::bmm")
 
@@ -111,7 +111,7 @@ def test_cuda_transfer_matches_the_cpu():
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
 def test_cuda_training_runs(tmp_path):
-    from lart_mini.training import TrainConfig, train_model
+    from lart_mini.pipeline.training import TrainConfig, train_model
 
     model, ckpt = train_model(LARTConfig(channels=16, encoder_widths=(8, 8), temporal_heads=2),
                               TrainConfig(steps=2, batch_size=2, device="cuda"), tmp_path / "run", progress=False)

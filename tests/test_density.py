@@ -6,9 +6,9 @@ import torch
 from data_gen import TripletConfig, make_triplet
 from data_gen.bodies import variant_triplet
 from lart_mini import LART, LARTConfig
-from lart_mini.checkpoint import load_model, save_checkpoint
-from lart_mini.density import surface_weights, vertex_areas
-from lart_mini.encoder import vertex_instance_norm
+from lart_mini.pipeline.checkpoint import load_model, save_checkpoint
+from lart_mini.network.density import surface_weights, vertex_areas
+from lart_mini.network.encoder import vertex_instance_norm
 
 from helpers import TINY
 

@@ -6,10 +6,10 @@ import pytest
 
 from data_gen import DOMAINS, TripletConfig, domain, make_triplet
 from lart_mini import LARTConfig
-from lart_mini.checkpoint import load_model
+from lart_mini.pipeline.checkpoint import load_model
 from lart_mini.cli import _resolve_config
-from lart_mini.evaluation import evaluate
-from lart_mini.training import load_run_config, train
+from lart_mini.pipeline.evaluation import evaluate
+from lart_mini.pipeline.training import load_run_config, train
 
 from helpers import TINY
 
@@ -58,7 +58,7 @@ def test_committed_domain_configs_train_and_evaluate(name, tmp_path):
 def test_shipped_domain_checkpoints_load_on_the_cpu_and_beat_no_motion(name):
     import json
 
-    from lart_mini.inference import CHECKPOINTS, load_pretrained
+    from lart_mini.pipeline.inference import CHECKPOINTS, load_pretrained
 
     model = load_pretrained(f"{name}_small.pt")
     assert next(model.parameters()).device.type == "cpu"

@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from lart_mini.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
+from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 
 B, T, N, F, S = 2, 3, 11, 13, 5
 DTYPE = torch.float64

@@ -11,9 +11,9 @@ import trimesh
 
 from data_gen import humanoid
 from lart_mini.cli import main as cli
-from lart_mini.export import export_gif, export_glb, export_obj_sequence, read_glb_frames
-from lart_mini.meshio import load_mesh, load_sequence
-from lart_mini.validate import InputError, MeshWarning
+from lart_mini.meshes.export import export_gif, export_glb, export_obj_sequence, read_glb_frames
+from lart_mini.meshes.meshio import load_mesh, load_sequence
+from lart_mini.meshes.validate import InputError, MeshWarning
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +142,7 @@ def test_glb_is_not_overwritten_and_a_failed_write_leaves_the_old_file(body, tmp
     before = path.read_bytes()
     with pytest.raises(FileExistsError):
         export_glb(frames[:2], f, path)
-    import lart_mini.export as ex
+    import lart_mini.meshes.export as ex
 
     def boom(*a, **k):
         raise OSError("disk full")

@@ -9,11 +9,11 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from lart_mini.attention import CrossAttention, chunked_attention, farthest_point_indices
-from lart_mini.config import LARTConfig
-from lart_mini.encoder import vertex_instance_norm
-from lart_mini.model import LART
-from lart_mini.spadain import SPAdaIN
+from lart_mini.network.attention import CrossAttention, chunked_attention, farthest_point_indices
+from lart_mini.network.config import LARTConfig
+from lart_mini.network.encoder import vertex_instance_norm
+from lart_mini.network.model import LART
+from lart_mini.network.spadain import SPAdaIN
 
 B, T, N1, N2, C = 2, 3, 7, 11, 12
 

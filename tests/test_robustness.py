@@ -16,8 +16,8 @@ from data_gen.dataset import TripletConfig, make_triplet
 from data_gen.motions import AMPLITUDE, FREQUENCY, frame_times
 from data_gen.shapes import DISTRIBUTION, TRUNCATION, Shape
 from lart_mini import LARTConfig
-from lart_mini.checkpoint import read_checkpoint
-from lart_mini.training import TrainConfig, train
+from lart_mini.pipeline.checkpoint import read_checkpoint
+from lart_mini.pipeline.training import TrainConfig, train
 
 from helpers import TINY
 

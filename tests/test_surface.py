@@ -6,9 +6,9 @@ import pytest
 import torch
 
 from lart_mini import LART, LARTConfig
-from lart_mini.evaluation import bootstrap_ci, evaluate
-from lart_mini.losses import pmd
-from lart_mini.surface import edge_distortion, face_normals, normal_error_deg
+from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate
+from lart_mini.network.losses import pmd
+from lart_mini.meshes.surface import edge_distortion, face_normals, normal_error_deg
 
 from helpers import TINY
 
@@ -163,7 +163,7 @@ def test_evaluate_reports_surface_metrics_and_a_pmd_interval():
 
 
 def test_evaluate_reports_each_family_and_bodies_that_are_not_the_template():
-    from lart_mini.evaluation import evaluate_bodies, report
+    from lart_mini.pipeline.evaluation import evaluate_bodies, report
 
     scored = evaluate(_tiny_model(), "unseen", samples=4, batch_size=2)
     fams = scored["families"]

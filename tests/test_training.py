@@ -5,12 +5,12 @@ import pytest
 import torch
 
 from lart_mini import LART, LARTConfig
-from lart_mini.checkpoint import CheckpointError, load_model, read_checkpoint, save_checkpoint
+from lart_mini.pipeline.checkpoint import CheckpointError, load_model, read_checkpoint, save_checkpoint
 from lart_mini.cli import main as cli
-from lart_mini.evaluation import evaluate
-from lart_mini.inference import interpolate, transfer
-from lart_mini.losses import pmd
-from lart_mini.training import TrainConfig, batch_for_step, load_run_config, pick_device, train, _datasets
+from lart_mini.pipeline.evaluation import evaluate
+from lart_mini.pipeline.inference import interpolate, transfer
+from lart_mini.network.losses import pmd
+from lart_mini.pipeline.training import TrainConfig, batch_for_step, load_run_config, pick_device, train, _datasets
 
 from helpers import TINY
 
@@ -107,7 +107,7 @@ def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path, dec
 
 def _train_until(mc, tc, out, stop_after):
     """Run `train` and kill it (an exception) right after the checkpoint at `stop_after`."""
-    import lart_mini.training as train_module
+    import lart_mini.pipeline.training as train_module
 
     real_save = train_module.save_checkpoint
 
@@ -193,11 +193,11 @@ def test_run_configs_load_and_cli_evaluates_a_checkpoint(tmp_path, capsys):
 
 
 def test_release_writes_weights_log_and_the_full_evaluation(tmp_path, monkeypatch, capsys):
-    import lart_mini.inference
+    import lart_mini.pipeline.inference
 
     run = tmp_path / "run"
     train(LARTConfig(**TINY), _tiny_train_config(steps=2), run, progress=False)
-    monkeypatch.setattr(lart_mini.inference, "CHECKPOINTS", tmp_path / "shipped")
+    monkeypatch.setattr(lart_mini.pipeline.inference, "CHECKPOINTS", tmp_path / "shipped")
     (tmp_path / "shipped").mkdir()
     assert cli(["release", str(run), "tiny", "--samples", "2", "--body-samples", "1"]) == 0
     ev = json.loads((tmp_path / "shipped" / "tiny.eval.json").read_text())

@@ -10,8 +10,8 @@ from hypothesis.extra.numpy import arrays
 
 from lart_mini import LART, LARTConfig
 from lart_mini.cli import main as cli
-from lart_mini.inference import denoise, interpolate, transfer
-from lart_mini.validate import HUMAN_SCALE, InputError, ScaleWarning, check_faces, check_points, scale_factor
+from lart_mini.pipeline.inference import denoise, interpolate, transfer
+from lart_mini.meshes.validate import HUMAN_SCALE, InputError, ScaleWarning, check_faces, check_points, scale_factor
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +142,7 @@ def test_cli_answers_bad_meshes_in_one_line(tmp_path, capsys):
 
 
 def test_cli_shows_a_bug_as_a_traceback_and_a_bad_config_in_one_line(tmp_path, capsys, monkeypatch):
-    import lart_mini.training as training
+    import lart_mini.pipeline.training as training
 
     def broken(*args, **kwargs):
         raise KeyError("an internal bug")

@@ -5,9 +5,9 @@ import torch
 
 from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini import LART, LARTConfig
-from lart_mini.losses import pmd, reconstruction_loss
-from lart_mini.training import training_loss
-from lart_mini.vertex_subset import batch_subset, gather_vertices, ring_subset
+from lart_mini.network.losses import pmd, reconstruction_loss
+from lart_mini.pipeline.training import training_loss
+from lart_mini.network.vertex_subset import batch_subset, gather_vertices, ring_subset
 
 from helpers import TINY
 
@@ -46,7 +46,7 @@ def test_batch_subset_pads_faces_with_each_samples_own_faces(sample):
 
 
 def test_laplacian_loss_on_complete_rings_is_the_whole_meshs_there(sample):
-    from lart_mini.losses import laplacian_loss
+    from lart_mini.network.losses import laplacian_loss
 
     faces, N = sample["target_faces"], sample["target"].shape[0]
     gt = sample["ground_truth"][None]  # (1, T, N, 3)

@@ -4,7 +4,7 @@ PMD is the squared vertex error after centring prediction and ground truth on th
 bounding-box centres, averaged over frames, vertices and xyz (an MSE, m^2; tables show it
 x 1e-4). The no-motion baseline answers every frame with the target left as it is.
 Beside PMD: the face-normal error (degrees) and the edge distortion (dimensionless) of
-lart_mini.surface, and a bootstrap interval of the mean PMD over samples.
+lart_mini.meshes.surface, and a bootstrap interval of the mean PMD over samples.
 """
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ import torch
 from data_gen.bodies import VARIANTS, variant_triplet
 from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 
+from lart_mini.meshes.surface import edge_distortion, normal_error_deg
+from lart_mini.network.losses import pmd
+from lart_mini.network.model import LART
 from .inference import transfer
-from .losses import pmd
-from .model import LART
-from .surface import edge_distortion, normal_error_deg
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:

@@ -2,7 +2,7 @@
 
 A step is "make the batch" (data_gen, numpy) then "loss, backward, Adam" (torch). The
 model's share scales with the target vertices decoded (`TrainConfig.decode_vertices`,
-`lart_mini.vertex_subset`), the data's does not. Measured on this machine, in one run, so
+`lart_mini.network.vertex_subset`), the data's does not. Measured on this machine, in one run, so
 the rows compare with each other and with the fp32 GEMM rate measured beside them.
 
 Glossary: B batch, S decoded target vertices.
@@ -13,10 +13,10 @@ import time
 
 import torch
 
-from . import training
-from .config import LARTConfig
+from lart_mini.network.config import LARTConfig
+from lart_mini.network.model import LART
+from lart_mini.pipeline import training
 from .flops import matmul_rate
-from .model import LART
 
 
 def training_throughput(decode_vertices=(0, 400), steps: int = 6, warmup: int = 2,

@@ -1,6 +1,6 @@
 """The speed half of `lart-mini bench`: ms per frame, peak memory, roofline, settings tried.
 
-Every target size is timed in a fresh process (``python -m lart_mini.speed``), so its
+Every target size is timed in a fresh process (``python -m lart_mini.bench.speed``), so its
 peak memory is its own: the kernel's high-water mark (VmHWM) is reset just before the
 transfer and read just after. On a GPU the CUDA allocator's peak is reported instead.
 
@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .checkpoint import load_model
+from lart_mini.pipeline.checkpoint import load_model
+from lart_mini.pipeline.inference import _window_starts, transfer
+from lart_mini.pipeline.training import pick_device
 from .flops import model_flops
-from .inference import _window_starts, transfer
-from .training import pick_device
 
 
 def _status_kib(field: str) -> int | None:
@@ -94,7 +94,7 @@ def measure_sizes(checkpoint: Path, inputs: Path, sizes, repeats: int) -> list[d
     """One fresh process per size (see the module docstring)."""
     rows = []
     for size in sizes:
-        cmd = [sys.executable, "-m", "lart_mini.speed", str(checkpoint), str(inputs), str(size),
+        cmd = [sys.executable, "-m", "lart_mini.bench.speed", str(checkpoint), str(inputs), str(size),
                str(repeats), str(torch.get_num_threads())]
         done = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if done.returncode != 0:

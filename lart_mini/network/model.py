@@ -21,6 +21,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from lart_mini.meshes.validate import InputError
 from .attention import CrossAttention
 from .config import LARTConfig
 from .decoder import SPAdaINDecoder
@@ -28,7 +29,6 @@ from .density import surface_weights
 from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
 from .temporal import TemporalTransformer
-from .validate import InputError
 from .vertex_subset import gather_vertices
 
 

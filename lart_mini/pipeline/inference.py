@@ -4,18 +4,15 @@ Dimensions: T frames, N1 driving vertices, N2 target vertices, C channels.
 """
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 import torch
 
-from .checkpoint import load_model
-from .losses import centre
-from .model import LART
-from .validate import HUMAN_SCALE, InputError, check_points, scale_factor
+from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_points, scale_factor
+from lart_mini.network.losses import centre
+from lart_mini.network.model import LART
+from .checkpoint import CHECKPOINTS, load_model
 
-#: The shipped checkpoints, their logs and evaluations, inside the package.
-CHECKPOINTS = Path(str(resources.files("lart_mini") / "checkpoints"))
 PRETRAINED = "lart_small.pt"
 
 
@@ -79,7 +76,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         driving: FloatTensor of shape (T, N1, 3) or (B, T, N1, 3), metres.
         target: FloatTensor of shape (N2, 3) or (B, N2, 3), metres.
         scale: the model's size range; a mesh outside it is taken to be in other units
-            and rescaled by a power of ten with a ScaleWarning (lart_mini.validate).
+            and rescaled by a power of ten with a ScaleWarning (lart_mini.meshes.validate).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred

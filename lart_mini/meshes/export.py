@@ -115,7 +115,7 @@ def export_glb(frames, faces, path: str | Path, fps: float = 30.0, force: bool =
     t_in = add(times, "SCALAR", bounds=True)
     w_out = add(weights.reshape(-1), "SCALAR")
     gltf = {
-        "asset": {"version": "2.0", "generator": "lart_mini.export"},
+        "asset": {"version": "2.0", "generator": "lart_mini"},
         "scene": 0,
         "scenes": [{"nodes": [0], "extras": {"frames": T, "fps": fps}}],
         "nodes": [{"mesh": 0, "name": "lart_mini"}],

@@ -45,7 +45,7 @@ class LARTConfig:
         output: "offset" (output = target + head(x)) or "absolute" (NPT's 2 * tanh).
         norm_weights: how the instance norms (encoder, SPAdaIN) average over a mesh:
             "density" weights each vertex by its estimated share of the surface
-            (`lart_mini.density`), so the result depends on the surface, not on how densely
+            (`lart_mini.network.density`), so the result depends on the surface, not on how densely
             it was meshed; "vertex" is NPT's plain vertex average (checkpoints written
             before this flag existed load with it).
 

@@ -25,12 +25,12 @@ import torch
 
 from data_gen.dataset import TripletConfig, TripletDataset
 
-from .checkpoint import config_of, read_checkpoint, save_checkpoint
-from .config import LOSS_FIELDS, LARTConfig
-from .losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
-from .model import LART
-from .validate import InputError
-from .vertex_subset import batch_subset, gather_vertices
+from lart_mini.meshes.validate import InputError
+from lart_mini.network.config import LOSS_FIELDS, LARTConfig
+from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
+from lart_mini.network.model import LART
+from lart_mini.network.vertex_subset import batch_subset, gather_vertices
+from .checkpoint import CHECKPOINTS, config_of, read_checkpoint, save_checkpoint
 
 
 @dataclass
@@ -49,7 +49,7 @@ class TrainConfig:
         explore_prob: fraction of training samples whose motion sweeps every DOF's range
             (data_gen.explore) instead of a seen family; the rest are seen families.
         decode_vertices: S > 0 decodes only S target vertices per sample and step (whole
-            1-rings around random seeds, `lart_mini.vertex_subset`), a speed setting; 0
+            1-rings around random seeds, `lart_mini.network.vertex_subset`), a speed setting; 0
             decodes all of them. Inference always decodes every vertex.
         init_from: None, or a checkpoint whose weights (same model config) start the run
             (fine-tuning a shipped model); the optimiser starts afresh.
@@ -302,7 +302,7 @@ def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -
 def _checkpoint_path(path: str | Path) -> Path:
     """A path as given, or else the name of a shipped checkpoint (lart_mini/checkpoints)."""
     path = Path(path)
-    return path if path.exists() else Path(__file__).parent / "checkpoints" / path
+    return path if path.exists() else CHECKPOINTS / path
 
 
 def _mean_over_ranks(terms: dict, world: int) -> dict:

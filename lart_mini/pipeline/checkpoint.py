@@ -5,17 +5,22 @@ A checkpoint is a plain dict of tensors and JSON-like values, loaded with
 """
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
 import torch
 
 from data_gen.atomic import atomic_open
 
-from .config import LARTConfig
-from .model import LART
+from lart_mini.network.config import LARTConfig
+from lart_mini.network.model import LART
 
 FORMAT_VERSION = 1
-_KIND = "lart_mini.checkpoint"
+_KIND = "lart_mini.checkpoint"  # the format's name, kept when the module moved
+
+
+#: The shipped checkpoints, their logs and evaluations, inside the package.
+CHECKPOINTS = Path(str(resources.files("lart_mini") / "checkpoints"))
 
 
 class CheckpointError(ValueError):

@@ -1,4 +1,4 @@
-"""3-D viewers for the notebooks (pythreejs + ipywidgets), each with a matplotlib still beside it.
+"""3-D viewers for the notebooks (pythreejs + ipywidgets); `stills` has a matplotlib still for each.
 
 A live kernel drives the widgets (a Play button and a slider step through frames); a reader
 without one (GitHub, a docs site) sees the matplotlib still, since pythreejs widget state
@@ -12,50 +12,9 @@ Dimensions: T frames, N vertices, F faces.
 """
 from __future__ import annotations
 
-import textwrap
-
 import numpy as np
 
-from data_gen.dataset import bbox_centre
-from data_gen.render import draw_mesh
-
-#: Colours of the three roles, shared by widgets and stills.
-COLOURS = {"driving": "#e39b5b", "target": "#8fb3e6", "output": "#7cc79a"}
-
-__all__ = ["COLOURS", "vertex_normals", "mesh_object", "set_vertices", "scene_view",
-           "sequence_player", "body_explorer", "still", "correspondence_colours"]
-
-
-def _float32(a) -> np.ndarray:
-    # Plain float32 arrays: trimesh's TrackedArray or float64 trip traittypes warnings.
-    return np.ascontiguousarray(np.asarray(a, dtype=np.float32))
-
-
-def _bbox_centre(vertices) -> np.ndarray:
-    return bbox_centre(np.asarray(vertices, dtype=np.float64))[0]  # (3,)
-
-
-def _check_mesh(vertices, faces, what="mesh") -> tuple[np.ndarray, np.ndarray]:
-    vertices, faces = np.asarray(vertices), np.asarray(faces)
-    if vertices.ndim != 2 or vertices.shape[1] != 3:
-        raise ValueError(f"{what}: vertices must have shape (N, 3), got {vertices.shape}")
-    if faces.ndim != 2 or faces.shape[1] != 3:
-        raise ValueError(f"{what}: faces must have shape (F, 3), got {faces.shape}")
-    if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
-        raise ValueError(f"{what}: face indices must lie in [0, {len(vertices)}), "
-                         f"got [{faces.min()}, {faces.max()}]")
-    return vertices, faces
-
-
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted unit vertex normals, float32 (N, 3) (a mesh without normals renders dark)."""
-    v = np.asarray(vertices, dtype=np.float64)
-    tri = v[np.asarray(faces)]  # (F, 3, 3)
-    face_n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # (F, 3), length 2 x area
-    n = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(n, np.asarray(faces)[:, k], face_n)
-    return _float32(n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12))
+from .common import COLOURS, _bbox_centre, _check_mesh, _float32, _spacing, vertex_normals
 
 
 def mesh_object(vertices, faces, colour="#8fb3e6", vertex_colours=None, offset=(0.0, 0.0, 0.0)):
@@ -124,10 +83,6 @@ def scene_view(objects, width=640, height=420, distance=3.2):
     scene = p3.Scene(children=[*objects, camera, ambient], background="#f4f4f4")
     return p3.Renderer(camera=camera, scene=scene, controls=[p3.OrbitControls(controlling=camera)],
                        width=width, height=height, antialias=True)
-
-
-def _spacing(meshes) -> float:
-    return max(float(np.ptp(np.asarray(m)[..., 0])) for m in meshes) + 0.25
 
 
 def _distance(num_meshes: int, width: int, height: int, spacing: float) -> float:
@@ -267,64 +222,3 @@ def body_explorer(template, parameters=("height", "leg_length", "arm_girth", "be
     return box
 
 
-def still(meshes, faces, titles=None, colours=None, path=None, azimuth=20.0, size=2.2):
-    """A matplotlib still of meshes side by side (the offline twin of a 3-D widget).
-
-    Each mesh is centred on its bounding-box centre. In a notebook, call ``plt.show()``
-    after it (returning the figure as a cell's last value would show it twice).
-
-    Args:
-        meshes: list of float arrays (N_i, 3), metres.
-        faces: list of int arrays (F_i, 3), one per mesh.
-        titles, colours: optional labels and colours per mesh.
-        path: optional PNG path.
-
-    Returns:
-        The matplotlib Figure (one Axes holding one PolyCollection per mesh).
-    """
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import to_rgb
-
-    if len(faces) != len(meshes):
-        raise ValueError(f"one faces array per mesh: {len(meshes)} meshes, {len(faces)} faces")
-    meshes = [_check_mesh(m, f, f"mesh {i}")[0] for i, (m, f) in enumerate(zip(meshes, faces))]
-    colours = colours or [list(COLOURS.values())[i % 3] for i in range(len(meshes))]
-    step = max(_spacing(meshes), 0.8)  # room for a wrapped title under each mesh's slot
-    top = max(float(np.ptp(m[:, 1])) for m in meshes) / 2
-    lo, hi = -top - 0.05, top + (0.3 if titles else 0.05)
-    inches_per_metre = size * 1.25 / (hi - lo)
-    fig, ax = plt.subplots(figsize=(inches_per_metre * step * len(meshes), size * 1.25))
-    fig.subplots_adjust(0, 0, 1, 1)
-    for i, (m, f, c) in enumerate(zip(meshes, faces, colours)):
-        draw_mesh(ax, m - _bbox_centre(m), f, colour=to_rgb(c), azimuth=azimuth, offset=(i * step, 0.0))
-        if titles:
-            ax.text(i * step, top + 0.06, textwrap.fill(str(titles[i]), 14), ha="center", va="bottom", fontsize=8)
-    ax.set_xlim(-step / 2, step * (len(meshes) - 0.5))
-    ax.set_ylim(lo, hi)
-    ax.set_aspect("equal")
-    ax.set_axis_off()
-    if path is not None:
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-    return fig
-
-
-def correspondence_colours(driving: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Colours that show a soft correspondence: driving colours carried to the target.
-
-    Each driving vertex gets a colour from its position (x, y, z -> r, g, b over the
-    bounding box); each target vertex gets the attention-weighted mix of them.
-
-    Args:
-        driving: (N1, 3) metres. weights: (N2, N1) rows summing to 1 (model.correspondence).
-
-    Returns:
-        (driving colours (N1, 3), target colours (N2, 3)), RGB in [0, 1].
-    """
-    driving, weights = np.asarray(driving, dtype=np.float64), np.asarray(weights, dtype=np.float64)
-    if driving.ndim != 2 or driving.shape[1] != 3:
-        raise ValueError(f"driving must have shape (N1, 3), got {driving.shape}")
-    if weights.ndim != 2 or weights.shape[1] != driving.shape[0]:
-        raise ValueError(f"weights must have shape (N2, {driving.shape[0]}), got {weights.shape}")
-    lo, hi = driving.min(0), driving.max(0)
-    src = (driving - lo) / np.maximum(hi - lo, 1e-9)
-    return src, np.clip(weights @ src, 0.0, 1.0)

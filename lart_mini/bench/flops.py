@@ -15,7 +15,7 @@ import time
 
 import torch
 
-from .config import LARTConfig
+from lart_mini.network.config import LARTConfig
 
 
 def _mlp(sizes: tuple[int, ...]) -> int:

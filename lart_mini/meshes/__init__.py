@@ -1,0 +1,2 @@
+"""Mesh files in and out (meshio, export), input validation, and surface-quality measures.
+"""

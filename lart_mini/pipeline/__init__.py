@@ -1,0 +1,2 @@
+"""Using the network: training, inference (transfer, interpolate, denoise), evaluation, checkpoints.
+"""
