@@ -134,13 +134,30 @@ class CrossAttention(nn.Module):
         Returns:
             FloatTensor of shape (B, T, N2, C), the per-vertex, per-frame latent Z.
         """
-        B, T, N2, C = pose.shape
+        return self.attend(self.to_q(target_features), *self.keys_values(driving_features, driving), pose)
+
+    def keys_values(self, driving_features: torch.Tensor, driving: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Each driving frame's keys (B, T, K, D) and values (B, T, K, C): a function of the frame alone.
+
+        Args: as `forward`. A caller sliding windows over a sequence computes them once per frame.
+        """
         keys = self.select_keys(driving_features, driving)  # (B, T, K, C)
-        q = self.to_q(target_features)  # (B, N2, D)
+        return self.to_k(keys), self.to_v(keys)
+
+    def attend(self, q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:
+        """Z = pose + gamma * softmax(q k^T / sqrt(D)) v.
+
+        Args:
+            q: FloatTensor of shape (B, N2, D), the target's queries (`to_q` of its features).
+            k: FloatTensor of shape (B, T, K, D). v: FloatTensor of shape (B, T, K, C).
+            pose: FloatTensor of shape (B, T, N2, C).
+
+        Returns:
+            FloatTensor of shape (B, T, N2, C).
+        """
+        B, T, N2, C = pose.shape
         # The target is static: one set of queries serves every frame (a view, no copy).
         q = q[:, None].expand(B, T, N2, q.shape[-1])  # (B, T, N2, D)
-        k = self.to_k(keys)  # (B, T, K, D)
-        v = self.to_v(keys)  # (B, T, K, C)
         attended = chunked_attention(q, k, v, self.chunk)  # (B, T, N2, C)
         return torch.addcmul(pose, attended, self.gamma)  # (B, T, N2, C), pose + gamma * attended
 

@@ -53,7 +53,13 @@ class SPAdaINDecoder(nn.Module):
                 self.head.weight.mul_(0.01)
                 self.head.bias.zero_()
 
-    def forward(self, z: torch.Tensor, target: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
+    def modulations(self, target: torch.Tensor) -> list:
+        """Every block's SPAdaIN modulations for a target (B, N2, 3): what decoding it many times can reuse."""
+        xyz = target[:, None]  # (B, 1, N2, 3)
+        return [block.modulations(xyz) for block in self.blocks]
+
+    def forward(self, z: torch.Tensor, target: torch.Tensor, weights: torch.Tensor | None = None,
+                modulations: list | None = None) -> torch.Tensor:
         """Decode every frame's latent onto the target.
 
         Args:
@@ -61,6 +67,7 @@ class SPAdaINDecoder(nn.Module):
             target: FloatTensor of shape (B, N2, 3), target coordinates in metres.
             weights: None (vertex averages in the norms), or the target vertices' surface
                 shares, FloatTensor of shape (B, N2, 1) (`density.surface_weights`).
+            modulations: `modulations(target)` computed beforehand, or None.
 
         Returns:
             FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
@@ -69,8 +76,9 @@ class SPAdaINDecoder(nn.Module):
         xyz = target[:, None]  # (B, 1, N2, 3), broadcast over frames
         w = None if weights is None else weights[:, None]  # (B, 1, N2, 1)
         x = torch.cat([z, xyz.expand(B, T, N2, 3)], dim=-1)  # (B, T, N2, C + 3)
-        for projection, block in zip(self.projections, self.blocks):
-            x = block(projection(x), xyz, w)  # (B, T, N2, width)
+        per_block = modulations if modulations is not None else [None] * len(self.blocks)
+        for projection, block, mods in zip(self.projections, self.blocks, per_block):
+            x = block(projection(x), xyz, w, mods)  # (B, T, N2, width)
         out = self.head(x)  # (B, T, N2, 3)
         if self.output == "offset":
             return xyz + out

@@ -18,6 +18,8 @@ Glossary:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 from torch import nn
 
@@ -30,6 +32,50 @@ from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
 from .temporal import TemporalTransformer
 from .vertex_subset import gather_vertices
+
+
+@dataclass
+class EncodedFrames:
+    """Each driving frame's own work (`LART.encode_frames`): nothing here depends on a window.
+
+    Attributes:
+        pooled: FloatTensor of shape (B, T, C), the max over vertices of the frame's features.
+        keys: FloatTensor of shape (B, T, K, D), or None without attention.
+        values: FloatTensor of shape (B, T, K, C), or None without attention.
+    """
+
+    pooled: torch.Tensor
+    keys: torch.Tensor | None
+    values: torch.Tensor | None
+
+    def frames(self, start: int, stop: int) -> "EncodedFrames":
+        """Frames start .. stop - 1 (views, no copy)."""
+        cut = slice(start, stop)
+        return EncodedFrames(self.pooled[:, cut], *(None if x is None else x[:, cut] for x in (self.keys, self.values)))
+
+    @staticmethod
+    def cat(parts: list["EncodedFrames"]) -> "EncodedFrames":
+        """Join encodings of consecutive frame chunks along T."""
+        join = lambda xs: None if xs[0] is None else torch.cat(xs, dim=1)  # noqa: E731
+        return EncodedFrames(join([p.pooled for p in parts]), join([p.keys for p in parts]),
+                             join([p.values for p in parts]))
+
+
+@dataclass
+class PreparedTarget:
+    """The target's own work (`LART.prepare_target`), reused by every frame and window.
+
+    Attributes:
+        xyz: FloatTensor of shape (B, N2, 3), metres.
+        weights: FloatTensor of shape (B, N2, 1) (surface shares), or None (vertex means).
+        queries: FloatTensor of shape (B, N2, D), or None without attention.
+        modulations: the decoder's SPAdaIN (scale, shift) pairs, each (B, 1, N2, width).
+    """
+
+    xyz: torch.Tensor
+    weights: torch.Tensor | None
+    queries: torch.Tensor | None
+    modulations: list
 
 
 def _shape_str(x: torch.Tensor) -> str:
@@ -106,19 +152,56 @@ class LART(nn.Module):
             FloatTensor of shape (B, T, N2, C), or (B, T, S, C) with an index.
         """
         self._check_inputs(driving, target, frame_offset)
-        driving_features = self.encoder(driving, self.surface_weights(driving))  # (B, T, N1, C)
-        code = self.pose_code(driving_features, frame_offset)  # (B, T, C)
-        code = self.temporal(code)  # (B, T, C)
-        pose = expand_to_target(code, target.shape[1] if index is None else index.shape[1])  # (B, T, N2 or S, C)
+        frames = self.encode_frames(driving)
+        queries = None
+        if self.attention is not None:
+            target_features = self.encoder(target, self.surface_weights(target))  # (B, N2, C)
+            if index is not None:
+                target_features = gather_vertices(target_features, index)  # (B, S, C)
+            queries = self.attention.to_q(target_features)  # (B, N2 or S, D)
+        return self._latents(frames, queries, target.shape[1] if index is None else index.shape[1], frame_offset)
+
+    def encode_frames(self, driving: torch.Tensor) -> EncodedFrames:
+        """What depends on each driving frame alone: its pooled code and its attention keys and values.
+
+        A sequence transferred in overlapping windows needs this once per frame, not once
+        per window it falls in (`inference.transfer`).
+
+        Args:
+            driving: FloatTensor of shape (B, T, N1, 3), metres.
+        """
+        features = self.encoder(driving, self.surface_weights(driving))  # (B, T, N1, C)
+        keys = values = None
+        if self.attention is not None:
+            keys, values = self.attention.keys_values(features, driving)  # (B, T, K, D), (B, T, K, C)
+        return EncodedFrames(features.amax(dim=2), keys, values)  # the max-pool of PoseCode
+
+    def prepare_target(self, target: torch.Tensor) -> PreparedTarget:
+        """What depends on the target alone, computed once for any number of frames and windows.
+
+        Args:
+            target: FloatTensor of shape (B, N2, 3), metres.
+        """
+        weights = self.surface_weights(target)  # (B, N2, 1) or None
+        queries = None
+        if self.attention is not None:
+            queries = self.attention.to_q(self.encoder(target, weights))  # (B, N2, D)
+        return PreparedTarget(target, weights, queries, self.decoder.modulations(target))
+
+    def latents(self, frames: EncodedFrames, target: PreparedTarget, frame_offset: int = 0) -> torch.Tensor:
+        """Z (B, T, N2, C) of a window of encoded frames on a prepared target (= `encode`'s)."""
+        return self._latents(frames, target.queries, target.xyz.shape[1], frame_offset)
+
+    def _latents(self, frames: EncodedFrames, queries: torch.Tensor | None, num_target_vertices: int,
+                 frame_offset: int) -> torch.Tensor:
+        code = self.temporal(self.pose_code.add_time(frames.pooled, frame_offset))  # (B, T, C)
+        pose = expand_to_target(code, num_target_vertices)  # (B, T, N2, C)
         if self.attention is None:
             return pose
-        target_features = self.encoder(target, self.surface_weights(target))  # (B, N2, C)
-        if index is not None:
-            target_features = gather_vertices(target_features, index)  # (B, S, C)
-        return self.attention(target_features, driving_features, driving, pose)  # (B, T, N2 or S, C)
+        return self.attention.attend(queries, frames.keys, frames.values, pose)  # (B, T, N2, C)
 
-    def decode(self, z: torch.Tensor, target: torch.Tensor,
-               index: torch.Tensor | None = None) -> torch.Tensor:
+    def decode(self, z: torch.Tensor, target: torch.Tensor, index: torch.Tensor | None = None,
+               prepared: PreparedTarget | None = None) -> torch.Tensor:
         """Decode latents onto the target.
 
         Args:
@@ -129,6 +212,7 @@ class LART(nn.Module):
             index: None, or LongTensor of shape (B, S): decode those target vertices only.
                 Their surface shares are renormalised over the subset, so the norms'
                 statistics estimate the whole surface's.
+            prepared: `prepare_target(target)`, to reuse its weights and modulations (no index).
 
         Returns:
             FloatTensor of shape (B, T, N2, 3) (or (B, T, S, 3)), metres, in the target's
@@ -137,6 +221,8 @@ class LART(nn.Module):
         C = self.config.channels
         if target.dim() != 3 or target.shape[-1] != 3:
             raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+        if prepared is not None and index is None:
+            return self.decoder(z, target, prepared.weights, prepared.modulations)
         weights = self.surface_weights(target)  # (B, N2, 1) or None
         if index is not None:
             target = gather_vertices(target, index)  # (B, S, 3)

@@ -43,9 +43,16 @@ class PoseCode(nn.Module):
         Returns:
             FloatTensor of shape (B, T, C).
         """
-        T = driving_features.shape[1]
         # Max over vertices: invariant to the driving mesh's vertex order and count.
-        code = driving_features.amax(dim=2)  # (B, T, C)
+        return self.add_time(driving_features.amax(dim=2), frame_offset)  # (B, T, C)
+
+    def add_time(self, code: torch.Tensor, frame_offset: int = 0) -> torch.Tensor:
+        """Add the temporal embedding to already pooled codes (B, T, C): frame t gets row frame_offset + t.
+
+        The pooled code is a function of its frame alone; only this step knows the frame's
+        place in a window.
+        """
+        T = code.shape[1]
         if self.time is not None:
             if frame_offset < 0 or frame_offset + T > self.max_frames:
                 raise ValueError(f"frames {frame_offset}..{frame_offset + T - 1} outside the "

@@ -41,7 +41,12 @@ class SPAdaIN(nn.Module):
             nn.init.zeros_(layer.weight)
             nn.init.zeros_(layer.bias)
 
-    def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
+    def modulation(self, xyz: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(1 + gamma(xyz), beta(xyz)), each (B, 1, N2, C): a function of the target alone."""
+        return 1 + self.gamma(xyz), self.beta(xyz)
+
+    def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None,
+                modulation: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
         """Modulate x by the target coordinates.
 
         Args:
@@ -49,14 +54,16 @@ class SPAdaIN(nn.Module):
             xyz: FloatTensor of shape (B, 1, N2, 3), target coordinates in metres,
                 broadcast over the frames.
             weights: None, or the target vertices' surface shares (B, 1, N2, 1) for the norm.
+            modulation: `modulation(xyz)` computed beforehand (a target decoded many times), or None.
 
         Returns:
             FloatTensor of shape (B, T, N2, C).
         """
         if self.normalize:
             x = vertex_instance_norm(x, weights=weights)  # (B, T, N2, C)
+        scale, shift = modulation if modulation is not None else self.modulation(xyz)
         # addcmul: one pass over x instead of a multiply and an add (x is the large tensor)
-        return torch.addcmul(self.beta(xyz), x, 1 + self.gamma(xyz))  # (B, T, N2, C)
+        return torch.addcmul(shift, x, scale)  # (B, T, N2, C)
 
 
 class SPAdaINResBlock(nn.Module):
@@ -81,18 +88,25 @@ class SPAdaINResBlock(nn.Module):
         self.norm_res = SPAdaIN(channels, normalize)
         self.conv_res = nn.Linear(channels, channels, bias=out_bias)
 
-    def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
+    def modulations(self, xyz: torch.Tensor) -> tuple:
+        """The three SPAdaINs' `modulation(xyz)`, in the order `forward` uses them."""
+        return tuple(norm.modulation(xyz) for norm in (self.norm1, self.norm2, self.norm_res))
+
+    def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None,
+                modulations: tuple | None = None) -> torch.Tensor:
         """Apply the block.
 
         Args:
             x: FloatTensor of shape (B, T, N2, C).
             xyz: FloatTensor of shape (B, 1, N2, 3), target coordinates in metres.
             weights: None, or the target vertices' surface shares (B, 1, N2, 1).
+            modulations: `modulations(xyz)` computed beforehand, or None.
 
         Returns:
             FloatTensor of shape (B, T, N2, C).
         """
-        main = self.conv1(self.norm1(x, xyz, weights).relu_())  # (B, T, N2, C)
-        main = self.conv2(self.norm2(main, xyz, weights).relu_())  # (B, T, N2, C)
-        shortcut = self.conv_res(self.norm_res(x, xyz, weights).relu_())  # (B, T, N2, C)
+        m1, m2, m_res = modulations if modulations is not None else (None, None, None)
+        main = self.conv1(self.norm1(x, xyz, weights, m1).relu_())  # (B, T, N2, C)
+        main = self.conv2(self.norm2(main, xyz, weights, m2).relu_())  # (B, T, N2, C)
+        shortcut = self.conv_res(self.norm_res(x, xyz, weights, m_res).relu_())  # (B, T, N2, C)
         return main.add_(shortcut)  # in place: a Linear's output is not needed by its backward

@@ -10,7 +10,7 @@ import torch
 
 from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_points, scale_factor
 from lart_mini.network.losses import centre
-from lart_mini.network.model import LART
+from lart_mini.network.model import LART, EncodedFrames
 from .checkpoint import CHECKPOINTS, load_model
 
 PRETRAINED = "lart_small.pt"
@@ -97,7 +97,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
     device = next(model.parameters()).device
     driving, target = centre(driving * d_scale).to(device), centre(target * t_scale).to(device)
-    B, T, N1 = driving.shape[:3]
+    B, T = driving.shape[:2]
     N2 = target.shape[1]
     length = min(window, T)  # every window has this length (the last is flush with the end)
     starts = _window_starts(T, window, window - overlap)
@@ -105,14 +105,19 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     weight = torch.zeros(T, device=device)
     if windows_per_pass < 1:
         raise ValueError(f"windows_per_pass must be >= 1, got {windows_per_pass}")
+    model._check_inputs(driving[:, :length], target, 0)
+    # Work that depends on one frame, or on the target alone, is done once: every frame is
+    # encoded once however many windows hold it (in chunks of a window, so memory stays that
+    # of one window), and the target's features, queries and SPAdaIN modulations once.
+    frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + length]) for s in range(0, T, length)])
+    prepared = model.prepare_target(target)
     per_pass = windows_per_pass
     for i in range(0, len(starts), per_pass):
         group = starts[i:i + per_pass]
         W = len(group)
-        windows = torch.stack([driving[:, s:s + length] for s in group], dim=1)   # (B, W, L, N1, 3)
-        pred = model(windows.reshape(B * W, length, N1, 3),
-                     target.repeat_interleave(W, dim=0))                           # (B*W, L, N2, 3)
-        pred = pred.view(B, W, length, N2, 3)
+        z = torch.cat([model.latents(frames.frames(s, s + length), prepared) for s in group], dim=1)  # (B, W*L, N2, C)
+        # every window's frames in one decoder call: the decoder treats frames independently
+        pred = model.decode(z, target, prepared=prepared).view(B, W, length, N2, 3)
         for j, s in enumerate(group):
             w = _window_weights(T, s, s + length, overlap).to(device)
             out[:, s:s + length] += w[None, :, None, None] * pred[:, j]
