@@ -40,13 +40,27 @@ def test_encode_and_decode_equal_their_cached_parts():
                                    rtol=1e-5, atol=1e-6)
 
 
-def test_transfer_with_work_done_once_equals_every_window_from_scratch():
+def test_transfer_computes_each_frame_once_and_blends_codes_where_windows_overlap():
     for kw in ({}, {"use_attention": False, "use_temporal": False, "temporal_embedding": False}):
         model = _model(**kw)
         driving, target = torch.randn(11, 90, 3) * 0.3, torch.randn(60, 3) * 0.3  # N1 > max_keys: key subsample
+        scale = (0.01, 100.0)
         with torch.no_grad():
+            # a sequence that fits one window is exactly one forward pass
+            short = transfer(model, driving[:3], target, scale=scale)
+            torch.testing.assert_close(short, model(centre(driving[:3])[None], centre(target)[None])[0],
+                                       rtol=1e-5, atol=1e-6)
             old = _windowed_the_old_way(model, driving, target, window=3, overlap=1)
-            for per_pass in (1, 3):
-                new = transfer(model, driving, target, window=3, overlap=1, windows_per_pass=per_pass,
-                               scale=(0.01, 100.0))
-                torch.testing.assert_close(new, old, rtol=1e-5, atol=1e-6)
+            for per_pass in (1, 3, 11):
+                new = transfer(model, driving, target, window=3, overlap=1, frames_per_pass=per_pass, scale=scale)
+                # windows start at 0, 2, 4, 6, 8: frames 2, 4, 6 and 8 are shared by two windows
+                alone = [0, 1, 3, 5, 7, 9, 10]
+                torch.testing.assert_close(new[alone], old[alone], rtol=1e-5, atol=1e-6)
+                # a shared frame is decoded once, from the mean of its two windows' codes
+                d, t = centre(driving)[None], centre(target)[None]
+                prepared = model.prepare_target(t)
+                for f in (2, 4, 6, 8):
+                    first = model.window_codes(model.encode_frames(d[:, f - 2:f + 1]))[:, -1:]
+                    second = model.window_codes(model.encode_frames(d[:, f:f + 3]))[:, :1]
+                    z = model.latents(model.encode_frames(d[:, f:f + 1]), prepared, codes=(first + second) / 2)
+                    torch.testing.assert_close(new[f], model.decode(z, t)[0, 0], rtol=1e-5, atol=1e-6)

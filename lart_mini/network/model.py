@@ -159,7 +159,8 @@ class LART(nn.Module):
             if index is not None:
                 target_features = gather_vertices(target_features, index)  # (B, S, C)
             queries = self.attention.to_q(target_features)  # (B, N2 or S, D)
-        return self._latents(frames, queries, target.shape[1] if index is None else index.shape[1], frame_offset)
+        return self._latents(self.window_codes(frames, frame_offset), frames, queries,
+                             target.shape[1] if index is None else index.shape[1])
 
     def encode_frames(self, driving: torch.Tensor) -> EncodedFrames:
         """What depends on each driving frame alone: its pooled code and its attention keys and values.
@@ -188,14 +189,25 @@ class LART(nn.Module):
             queries = self.attention.to_q(self.encoder(target, weights))  # (B, N2, D)
         return PreparedTarget(target, weights, queries, self.decoder.modulations(target))
 
-    def latents(self, frames: EncodedFrames, target: PreparedTarget, frame_offset: int = 0) -> torch.Tensor:
-        """Z (B, T, N2, C) of a window of encoded frames on a prepared target (= `encode`'s)."""
-        return self._latents(frames, target.queries, target.xyz.shape[1], frame_offset)
+    def window_codes(self, frames: EncodedFrames, frame_offset: int = 0) -> torch.Tensor:
+        """The pose codes (B, T, C) of a window of encoded frames: temporal embedding, then the Transformer."""
+        return self.temporal(self.pose_code.add_time(frames.pooled, frame_offset))
 
-    def _latents(self, frames: EncodedFrames, queries: torch.Tensor | None, num_target_vertices: int,
-                 frame_offset: int) -> torch.Tensor:
-        code = self.temporal(self.pose_code.add_time(frames.pooled, frame_offset))  # (B, T, C)
-        pose = expand_to_target(code, num_target_vertices)  # (B, T, N2, C)
+    def latents(self, frames: EncodedFrames, target: PreparedTarget, frame_offset: int = 0,
+                codes: torch.Tensor | None = None) -> torch.Tensor:
+        """Z (B, T, N2, C) of encoded frames on a prepared target: `encode`'s, from cached parts.
+
+        Args:
+            codes: None for `window_codes(frames, frame_offset)` (the frames are one window), or
+                the frames' pose codes (B, T, C) worked out otherwise (`transfer` blends the
+                codes of overlapping windows).
+        """
+        codes = self.window_codes(frames, frame_offset) if codes is None else codes
+        return self._latents(codes, frames, target.queries, target.xyz.shape[1])
+
+    def _latents(self, codes: torch.Tensor, frames: EncodedFrames, queries: torch.Tensor | None,
+                 num_target_vertices: int) -> torch.Tensor:
+        pose = expand_to_target(codes, num_target_vertices)  # (B, T, N2, C)
         if self.attention is None:
             return pose
         return self.attention.attend(queries, frames.keys, frames.values, pose)  # (B, T, N2, C)

@@ -61,26 +61,32 @@ def _window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
 
 @torch.no_grad()
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
-             overlap: int = 1, windows_per_pass: int = 1,
+             overlap: int = 1, frames_per_pass: int = 3,
              scale: tuple[float, float] = HUMAN_SCALE) -> torch.Tensor:
-    """Transfer a driving sequence of any length onto a target, window by window.
+    """Transfer a driving sequence of any length onto a target, each frame computed once.
 
-    Windows of `window` frames step by `window - overlap`; where windows overlap the
-    outputs are blended with linearly rising / falling weights, so there is no seam.
-    Inputs are centred on their bounding-box centres (the training protocol). Memory is
-    that of `windows_per_pass` windows, whatever T: linear in N2. On the CPU one window
-    per pass is fastest (`lart-mini bench`: bigger passes fall out of cache); on a GPU
-    more windows per pass keep the device busy.
+    The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
+    where windows overlap, their per-frame pose codes (C numbers a frame) are blended with
+    linearly rising / falling weights, so there is no seam. Everything else is done once:
+    each driving frame is encoded once (its pooled code and its attention keys and values),
+    the target's features, queries and SPAdaIN modulations once, and each output frame is
+    attended and decoded once, from its blended code. Inputs are centred on their
+    bounding-box centres (the training protocol). Memory is that of `frames_per_pass`
+    frames, whatever T: linear in N2.
 
     Args:
         driving: FloatTensor of shape (T, N1, 3) or (B, T, N1, 3), metres.
         target: FloatTensor of shape (N2, 3) or (B, N2, 3), metres.
+        window: frames the temporal model sees at once (at most the model's max_frames).
+        overlap: frames shared by consecutive windows, 0 <= overlap < window.
+        frames_per_pass: output frames attended and decoded in one call.
         scale: the model's size range; a mesh outside it is taken to be in other units
             and rescaled by a power of ten with a ScaleWarning (lart_mini.meshes.validate).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
-        on the target's bounding-box centre, in the target's units.
+        on the target's bounding-box centre, in the target's units. A sequence of at most
+        `window` frames gives exactly `model(driving, target)`.
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -91,6 +97,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     _check_window(model, window)
     if not 0 <= overlap < window:
         raise InputError(f"overlap must be in [0, window), got overlap={overlap}, window={window}")
+    if not isinstance(frames_per_pass, int) or frames_per_pass < 1:
+        raise InputError(f"frames_per_pass must be a positive number of frames, got {frames_per_pass!r}")
     if driving.shape[0] != target.shape[0]:
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
@@ -98,31 +106,26 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     device = next(model.parameters()).device
     driving, target = centre(driving * d_scale).to(device), centre(target * t_scale).to(device)
     B, T = driving.shape[:2]
-    N2 = target.shape[1]
     length = min(window, T)  # every window has this length (the last is flush with the end)
-    starts = _window_starts(T, window, window - overlap)
-    out = torch.zeros(B, T, N2, 3, device=device)
-    weight = torch.zeros(T, device=device)
-    if windows_per_pass < 1:
-        raise ValueError(f"windows_per_pass must be >= 1, got {windows_per_pass}")
     model._check_inputs(driving[:, :length], target, 0)
-    # Work that depends on one frame, or on the target alone, is done once: every frame is
-    # encoded once however many windows hold it (in chunks of a window, so memory stays that
-    # of one window), and the target's features, queries and SPAdaIN modulations once.
-    frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + length]) for s in range(0, T, length)])
+    # Each frame's own work, in chunks so memory stays that of a chunk.
+    frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + frames_per_pass])
+                                for s in range(0, T, frames_per_pass)])
     prepared = model.prepare_target(target)
-    per_pass = windows_per_pass
-    for i in range(0, len(starts), per_pass):
-        group = starts[i:i + per_pass]
-        W = len(group)
-        z = torch.cat([model.latents(frames.frames(s, s + length), prepared) for s in group], dim=1)  # (B, W*L, N2, C)
-        # every window's frames in one decoder call: the decoder treats frames independently
-        pred = model.decode(z, target, prepared=prepared).view(B, W, length, N2, 3)
-        for j, s in enumerate(group):
-            w = _window_weights(T, s, s + length, overlap).to(device)
-            out[:, s:s + length] += w[None, :, None, None] * pred[:, j]
-            weight[s:s + length] += w
-    out = out / weight[None, :, None, None] / t_scale  # back in the target's own units
+    # The temporal mixing, window by window, blended into one code per frame: (B, T, C).
+    codes = torch.zeros(B, T, model.config.channels, device=device)
+    weight = torch.zeros(T, device=device)
+    for s in _window_starts(T, window, window - overlap):
+        w = _window_weights(T, s, s + length, overlap).to(device)
+        codes[:, s:s + length] += w[None, :, None] * model.window_codes(frames.frames(s, s + length))
+        weight[s:s + length] += w
+    codes /= weight[None, :, None]
+    out = torch.empty(B, T, target.shape[1], 3, device=device)
+    for s in range(0, T, frames_per_pass):
+        e = min(s + frames_per_pass, T)
+        z = model.latents(frames.frames(s, e), prepared, codes=codes[:, s:e])  # (B, n, N2, C)
+        out[:, s:e] = model.decode(z, target, prepared=prepared)
+    out = out / t_scale  # back in the target's own units
     return out[0] if single else out
 
 
