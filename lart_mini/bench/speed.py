@@ -19,7 +19,7 @@ import numpy as np
 import torch
 
 from lart_mini.pipeline.checkpoint import load_model
-from lart_mini.pipeline.inference import _window_starts, transfer
+from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.training import pick_device
 from .flops import model_flops
 
@@ -82,8 +82,9 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
                 else (_status_kib("VmHWM") or 0) / 1024 if reset else None)
         seconds = _median_time(lambda: transfer(model, driving, target), repeats, sync)
     T, N1 = driving.shape[:2]
-    windows = len(_window_starts(T, 3, 2))  # transfer's defaults: window 3, overlap 1
-    flops = windows * model_flops(model.config, N1, size, 3)["total"]
+    # The useful arithmetic, each output frame counted once: what `transfer` now computes
+    # (only the temporal mixing, C numbers a frame, is repeated where windows overlap).
+    flops = model_flops(model.config, N1, size, T)["total"]
     return {"n2": size, "n1": N1, "frames": T, "ms_per_frame": seconds / T * 1000,
             "peak_mib": peak, "rss_before_mib": (rss_before or 0) / 1024 if not cuda else None,
             "memory": "CUDA allocator peak" if cuda else "process peak RSS (VmHWM)",
