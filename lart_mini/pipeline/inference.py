@@ -10,7 +10,8 @@ import torch
 
 from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_points, scale_factor
 from lart_mini.network.losses import centre
-from lart_mini.network.model import LART, EncodedFrames
+from lart_mini.network.cache import EncodedFrames
+from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model
 
 PRETRAINED = "lart_small.pt"
