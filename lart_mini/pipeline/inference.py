@@ -9,8 +9,8 @@ from pathlib import Path
 import torch
 
 from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_points, scale_factor
-from lart_mini.network.losses import centre
 from lart_mini.network.cache import EncodedFrames
+from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model
 
