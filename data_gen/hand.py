@@ -28,8 +28,9 @@ import numpy as np
 from . import motions
 from .dofs import compose_rotations
 from .sdf import Ellipsoid, RoundCone
-from .shapes import scale_bones, truncated_normal
-from .skeleton import Skeleton, forward_kinematics, linear_blend_skinning
+from .shapes import TRUNCATION, scale_bones, truncated_normal
+from .skeleton import Skeleton
+from .pose import animate
 from .template import Resolution, Template, build_template
 
 NAME = "hand"
@@ -132,7 +133,6 @@ DISTRIBUTION = {
     "finger_girth": (1.0, 0.08),
     "thumb_length": (1.0, 0.06),
 }
-TRUNCATION = 2.5
 
 
 @dataclass(frozen=True)
@@ -145,6 +145,11 @@ class HandShape:
     finger_length: float = 1.0
     finger_girth: float = 1.0
     thumb_length: float = 1.0
+
+    @property
+    def root_scale(self) -> float:
+        """Hand length relative to the mean hand (the root motion scales with it)."""
+        return self.hand_length / DISTRIBUTION["hand_length"][0]
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -342,8 +347,4 @@ def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
 
 def pose(template: Template, shape: HandShape, motion: Motion, times) -> np.ndarray:
     """The shaped hand doing `motion` at times (T,) seconds: (T, N, 3) float64 vertices, metres (LBS)."""
-    rest_vertices, skeleton = shaped_rest(template, shape)
-    times = np.atleast_1d(np.asarray(times, dtype=np.float64))
-    root = motion.root_translation(times) * (shape.hand_length / DISTRIBUTION["hand_length"][0])
-    g = forward_kinematics(skeleton, motion.rotations(times), root)
-    return linear_blend_skinning(rest_vertices, template.weights, g)
+    return animate(template, *shaped_rest(template, shape), motion, times, shape.root_scale)

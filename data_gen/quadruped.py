@@ -26,8 +26,9 @@ from scipy.spatial.transform import Rotation
 from . import motions
 from .dofs import _mirror_axis, compose_rotations
 from .sdf import Ellipsoid, RoundCone
-from .shapes import scale_bones, truncated_normal
-from .skeleton import Skeleton, forward_kinematics, linear_blend_skinning
+from .shapes import TRUNCATION, scale_bones, truncated_normal
+from .skeleton import Skeleton
+from .pose import animate
 from .template import Resolution, Template, build_template
 
 NAME = "quadruped"
@@ -126,7 +127,6 @@ DISTRIBUTION = {
     "girth": (1.0, 0.07), "leg_girth": (1.0, 0.08), "neck_length": (1.0, 0.1),
     "head_size": (1.0, 0.06), "tail_length": (1.0, 0.12),
 }
-TRUNCATION = 2.5
 #: Largest bounding-box side (m) of every shape, at rest and posed: a factor of exactly 10.
 SCALE = (0.3, 3.0)
 
@@ -151,6 +151,8 @@ class QuadrupedShape:
     def size(self) -> float:
         """Overall scale relative to the mean animal (root motion scales with it)."""
         return self.withers_height / MEAN_WITHERS
+
+    root_scale = size
 
 
 def sample_shape(rng: np.random.Generator) -> QuadrupedShape:
@@ -346,7 +348,4 @@ def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
 
 def pose(template: Template, shape: QuadrupedShape, motion: Motion, times) -> np.ndarray:
     """Vertices (T, N, 3) float64, metres: the shaped animal doing `motion` at times (T,) s."""
-    times = np.atleast_1d(np.asarray(times, dtype=np.float64))
-    rest_vertices, skeleton = shaped_rest(template, shape)
-    g = forward_kinematics(skeleton, motion.rotations(times), motion.root_translation(times) * shape.size)
-    return linear_blend_skinning(rest_vertices, template.weights, g)
+    return animate(template, *shaped_rest(template, shape), motion, times, shape.root_scale)

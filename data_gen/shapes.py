@@ -38,6 +38,7 @@ DISTRIBUTION = {
     "head_size": (1.0, 0.04),
     "belly": (0.02, 0.016),
 }
+#: Every domain's shape space is truncated here (z in +-2.5 sd), so its bodies stay plausible.
 TRUNCATION = 2.5
 
 
@@ -59,6 +60,11 @@ class Shape:
 
     def to_array(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)])
+
+    @property
+    def root_scale(self) -> float:
+        """Stature relative to the mean body: a motion's root translation (a bob, a jump) scales with it."""
+        return self.height / DISTRIBUTION["height"][0]
 
     def to_dict(self) -> dict:
         return asdict(self)
