@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from data_gen import TripletConfig, make_triplet
-from data_gen.bodies import variant_triplet
+from data_gen.variants import variant_triplet
 from lart_mini import LART, LARTConfig
 from lart_mini.pipeline.checkpoint import load_model, save_checkpoint
 from lart_mini.network.density import surface_weights, vertex_areas

@@ -1,10 +1,10 @@
-"""Remeshing (data_gen.remesh) and variant bodies (data_gen.bodies): exact ground truth, clean meshes."""
+"""Remeshing (data_gen.remesh) and variant bodies (data_gen.variants): exact ground truth, clean meshes."""
 import numpy as np
 import pytest
 import trimesh
 
 from data_gen import TripletConfig, humanoid, make_triplet
-from data_gen.bodies import VARIANTS, variant_triplet
+from data_gen.variants import VARIANTS, variant_triplet
 from data_gen.remesh import densify_target, subdivide
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from data_gen.bodies import VARIANTS, variant_triplet
+from data_gen.variants import VARIANTS, variant_triplet
 from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
@@ -137,7 +137,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
-    For each variant of `data_gen.bodies` (locally subdivided extremities, uniform
+    For each variant of `data_gen.variants` (locally subdivided extremities, uniform
     subdivision, another meshing of the body, proportions outside the training range), the
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
