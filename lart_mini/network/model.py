@@ -30,7 +30,6 @@ from .density import surface_weights
 from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
 from .temporal import TemporalTransformer
-from .vertex_subset import gather_vertices
 
 
 def _shape_str(x: torch.Tensor) -> str:
@@ -107,15 +106,10 @@ class LART(nn.Module):
             FloatTensor of shape (B, T, N2, C), or (B, T, S, C) with an index.
         """
         self._check_inputs(driving, target, frame_offset)
-        frames = self.encode_frames(driving)
-        queries = None
-        if self.attention is not None:
-            target_features = self.encoder(target, self.surface_weights(target))  # (B, N2, C)
-            if index is not None:
-                target_features = gather_vertices(target_features, index)  # (B, S, C)
-            queries = self.attention.to_q(target_features)  # (B, N2 or S, D)
-        return self._latents(self.window_codes(frames, frame_offset), frames, queries,
-                             target.shape[1] if index is None else index.shape[1])
+        prepared = self.prepare_target(target)
+        if index is not None:
+            prepared = prepared.subset(index)  # (B, S, ...)
+        return self.latents(self.encode_frames(driving), prepared, frame_offset)
 
     def encode_frames(self, driving: torch.Tensor) -> EncodedFrames:
         """What depends on each driving frame alone: its pooled code and its attention keys and values.
@@ -132,17 +126,19 @@ class LART(nn.Module):
             keys, values = self.attention.keys_values(features, driving)  # (B, T, K, D), (B, T, K, C)
         return EncodedFrames(features.amax(dim=2), keys, values)  # the max-pool of PoseCode
 
-    def prepare_target(self, target: torch.Tensor) -> PreparedTarget:
+    def prepare_target(self, target: torch.Tensor, queries: bool = True) -> PreparedTarget:
         """What depends on the target alone, computed once for any number of frames and windows.
 
         Args:
             target: FloatTensor of shape (B, N2, 3), metres.
+            queries: also encode the target for the attention's queries (decoding alone
+                does not need them).
         """
         weights = self.surface_weights(target)  # (B, N2, 1) or None
-        queries = None
-        if self.attention is not None:
-            queries = self.attention.to_q(self.encoder(target, weights))  # (B, N2, D)
-        return PreparedTarget(target, weights, queries, self.decoder.modulations(target))
+        q = None
+        if queries and self.attention is not None:
+            q = self.attention.to_q(self.encoder(target, weights))  # (B, N2, D)
+        return PreparedTarget(target, weights, q, self.decoder.modulations(target))
 
     def window_codes(self, frames: EncodedFrames, frame_offset: int = 0) -> torch.Tensor:
         """The pose codes (B, T, C) of a window of encoded frames: temporal embedding, then the Transformer."""
@@ -158,14 +154,10 @@ class LART(nn.Module):
                 codes of overlapping windows).
         """
         codes = self.window_codes(frames, frame_offset) if codes is None else codes
-        return self._latents(codes, frames, target.queries, target.xyz.shape[1])
-
-    def _latents(self, codes: torch.Tensor, frames: EncodedFrames, queries: torch.Tensor | None,
-                 num_target_vertices: int) -> torch.Tensor:
-        pose = expand_to_target(codes, num_target_vertices)  # (B, T, N2, C)
+        pose = expand_to_target(codes, target.xyz.shape[1])  # (B, T, N2, C)
         if self.attention is None:
             return pose
-        return self.attention.attend(queries, frames.keys, frames.values, pose)  # (B, T, N2, C)
+        return self.attention.attend(target.queries, frames.keys, frames.values, pose)  # (B, T, N2, C)
 
     def decode(self, z: torch.Tensor, target: torch.Tensor, index: torch.Tensor | None = None,
                prepared: PreparedTarget | None = None) -> torch.Tensor:
@@ -179,7 +171,8 @@ class LART(nn.Module):
             index: None, or LongTensor of shape (B, S): decode those target vertices only.
                 Their surface shares are renormalised over the subset, so the norms'
                 statistics estimate the whole surface's.
-            prepared: `prepare_target(target)`, to reuse its weights and modulations (no index).
+            prepared: `prepare_target(target)` (or its `subset(index)`, with no index here), to
+                reuse its weights and modulations; `target` is then not read again.
 
         Returns:
             FloatTensor of shape (B, T, N2, 3) (or (B, T, S, 3)), metres, in the target's
@@ -188,19 +181,15 @@ class LART(nn.Module):
         C = self.config.channels
         if target.dim() != 3 or target.shape[-1] != 3:
             raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
-        if prepared is not None and index is None:
-            return self.decoder(z, target, prepared.weights, prepared.modulations)
-        weights = self.surface_weights(target)  # (B, N2, 1) or None
-        if index is not None:
-            target = gather_vertices(target, index)  # (B, S, 3)
-            if weights is not None:
-                weights = gather_vertices(weights, index)
-                weights = weights / weights.sum(dim=1, keepdim=True)  # (B, S, 1)
-        B, N2 = target.shape[:2]
+        if prepared is None:
+            prepared = self.prepare_target(target, queries=False)
+            if index is not None:
+                prepared = prepared.subset(index)  # (B, S, ...)
+        B, N2 = prepared.xyz.shape[:2]
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
             raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
                              f"got {_shape_str(z)}")
-        return self.decoder(z, target, weights)
+        return self.decoder(z, prepared.xyz, prepared.weights, prepared.modulations)
 
     def forward(self, driving: torch.Tensor, target: torch.Tensor,
                 frame_offset: int = 0) -> torch.Tensor:
@@ -216,7 +205,9 @@ class LART(nn.Module):
             FloatTensor of shape (B, T, N2, 3): the target in each driving pose, metres,
             in the target's vertex order.
         """
-        return self.decode(self.encode(driving, target, frame_offset), target)
+        self._check_inputs(driving, target, frame_offset)
+        prepared = self.prepare_target(target)  # once for encoding and decoding
+        return self.decode(self.latents(self.encode_frames(driving), prepared, frame_offset), target, prepared=prepared)
 
     @torch.no_grad()
     def correspondence(self, driving_frame: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

@@ -165,13 +165,15 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
     """
     cfg = model.config
     driving, target, gt = batch["driving"], batch["target"], batch["ground_truth"]
-    faces, index, reference, complete = batch["target_faces"], None, target, None
+    model._check_inputs(driving, target, 0)
+    prepared = model.prepare_target(target)  # once for the encoder, both decodes and the subset
+    faces, complete = batch["target_faces"], None
     if 0 < decode_vertices < target.shape[1]:
         index, faces, complete = batch_subset(faces, target.shape[1], decode_vertices, generator)  # (B, S), (B, Fs, 3), (B, S)
-        gt, reference = gather_vertices(gt, index), gather_vertices(target, index)      # (B, T, S, 3), (B, S, 3)
-    z = model.encode(driving, target, index=index)                  # (B, T, S, C)
-    pred = model.decode(z, target, index=index)                     # (B, T, S, 3)
-    # "centred": PMD itself, each mesh on its own bounding-box centre (LARTConfig.reconstruction)
+        prepared, gt = prepared.subset(index), gather_vertices(gt, index)                        # (B, T, S, 3)
+    z = model.latents(model.encode_frames(driving), prepared)      # (B, T, S, C)
+    pred = model.decode(z, target, prepared=prepared)               # (B, T, S, 3)
+    reference = prepared.xyz                                        # (B, S, 3): the target, where decoded
     terms = {"rec": pmd(pred, gt) if cfg.reconstruction == "centred" else reconstruction_loss(pred, gt),
              "edge": edge_loss(pred, reference, faces)}
     total = terms["rec"] + cfg.edge_weight * terms["edge"]
@@ -182,7 +184,7 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
         B, S = pred.shape[0], pred.shape[2]
         alpha = torch.rand(B, generator=generator).to(target.device)
         z_mix = (1 - alpha)[:, None, None] * z[:, 0] + alpha[:, None, None] * z[:, -1]   # (B, S, C)
-        pred_mix = model.decode(z_mix[:, None], target, index=index)[:, 0]                # (B, S, 3)
+        pred_mix = model.decode(z_mix[:, None], target, prepared=prepared)[:, 0]          # (B, S, 3)
         idx = torch.randperm(S, generator=generator)[: cfg.metric_vertices].to(target.device)
         terms["metric"] = latent_metric_loss(pred_mix, gt[:, 0], gt[:, -1], alpha, idx)
         total = total + cfg.metric_weight * terms["metric"]
