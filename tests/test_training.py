@@ -229,3 +229,7 @@ def test_fine_tuning_starts_from_the_given_checkpoints_weights(tmp_path):
         torch.testing.assert_close(v, start[k], rtol=0, atol=0, msg=k)
     with pytest.raises(ValueError, match="another config"):
         train(LARTConfig(**{**TINY, "channels": 10}), tc, tmp_path / "c", progress=False)
+    # the norms' averaging holds no parameters: a vertex-norm model fine-tunes into density norms
+    other = "vertex" if mc.norm_weights == "density" else "density"
+    out = train(LARTConfig(**{**TINY, "norm_weights": other}), tc, tmp_path / "d", progress=False)
+    assert read_checkpoint(out)["config"]["norm_weights"] == other

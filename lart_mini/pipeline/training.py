@@ -288,11 +288,13 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
 def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -> None:
     """Start from a checkpoint's weights (fine-tuning); its network must be this run's.
 
-    The loss settings (`LOSS_FIELDS`) may differ: they shape training, not the network.
+    The loss settings (`LOSS_FIELDS`) may differ: they shape training, not the network. So may
+    `norm_weights`: it holds no parameters, and a fine-tune adapts the weights to the new
+    averaging (how hand_small and quadruped_small moved from vertex to density norms).
     """
     payload = read_checkpoint(_checkpoint_path(path), map_location=device)
     theirs, ours = config_of(payload).to_dict(), model.config.to_dict()
-    for name in LOSS_FIELDS:
+    for name in (*LOSS_FIELDS, "norm_weights"):
         theirs.pop(name), ours.pop(name)
     if theirs != ours:
         diff = sorted(k for k in ours if theirs[k] != ours[k])
