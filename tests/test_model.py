@@ -276,3 +276,20 @@ def test_instance_norm_matches_torch_and_spadain_starts_as_identity():
     spadain = SPAdaIN(C).double()
     torch.testing.assert_close(spadain(x, torch.randn(B, 1, N2, 3, dtype=torch.float64)),
                                vertex_instance_norm(x))
+
+
+def test_check_inputs_is_the_contract_forward_enforces():
+    from helpers import TINY
+    from lart_mini.meshes.validate import InputError
+
+    model = LART(LARTConfig(**TINY))
+    driving, target = torch.randn(2, 3, 40, 3), torch.randn(2, 50, 3)
+    model.check_inputs(driving, target)  # a well-formed pair passes silently
+    bad = {"driving must have shape": (driving[0], target), "same batch size": (driving, target[:1]),
+           "NaN or inf": (driving, target.clone().index_fill_(1, torch.tensor([3]), float("nan"))),
+           "floating point": (driving, target.long())}
+    for message, (d, t) in bad.items():
+        with pytest.raises(InputError, match=message):
+            model.check_inputs(d, t)
+        with pytest.raises(InputError, match=message):  # forward says the same
+            model(d, t)

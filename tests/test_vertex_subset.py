@@ -97,3 +97,20 @@ def test_training_loss_on_a_subset_and_the_centred_reconstruction():
     model.config.reconstruction = "raw"
     raw = training_loss(model, shifted, False, gen())
     torch.testing.assert_close(raw["rec"], reconstruction_loss(pred, shifted["ground_truth"]), rtol=1e-5, atol=0)
+
+
+def test_directed_edges_are_every_face_edge_both_ways_for_numpy_and_torch():
+    from lart_mini.network.edges import directed_edges, unique_edges
+
+    faces = np.array([[0, 1, 2], [2, 1, 3]])
+    src, dst = directed_edges(faces)
+    by_hand = {(a, b) for f in faces.tolist() for a, b in zip(f, f[1:] + f[:1])}
+    pairs = list(zip(src.tolist(), dst.tolist()))
+    assert len(pairs) == 12 and set(pairs) == by_hand | {(b, a) for a, b in by_hand}
+    assert pairs.count((1, 2)) == 2 and pairs.count((0, 1)) == 1  # interior edge once per face
+    t_src, t_dst = directed_edges(torch.as_tensor(faces)[None].expand(3, -1, -1))
+    assert t_src.shape == (3, 12) and (t_src[2].numpy() == src).all() and (t_dst[0].numpy() == dst).all()
+    edges, counts = unique_edges(faces, return_counts=True)
+    assert edges.tolist() == [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]] and counts.tolist() == [1, 1, 2, 1, 1]
+    with pytest.raises(ValueError, match="faces must have shape"):
+        directed_edges(np.zeros((4, 2), dtype=int))

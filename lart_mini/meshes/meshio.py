@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..network.edges import unique_edges
 from .validate import InputError, MeshWarning, check_faces, check_points
 
 SUFFIXES = (".obj", ".ply", ".glb", ".gltf", ".off", ".stl")
@@ -77,8 +78,7 @@ def load_mesh(path: str | Path) -> Mesh:
         remap[used] = np.arange(len(used))
         vertices, faces = vertices[used], remap[faces]
         check_points(vertices, f"{path} vertices")
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
+    _, counts = unique_edges(faces, return_counts=True)
     if (counts > 2).any():
         warnings.warn(f"{path}: {int((counts > 2).sum())} non-manifold edges (shared by more than two "
                       "triangles); the model will run, but the edge loss and normals may be odd there",

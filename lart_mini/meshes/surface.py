@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import torch
 
+from ..network.edges import unique_edges
+
 EPS = 1e-12  # guards divisions by the zero length of a degenerate face or edge
 
 
@@ -75,20 +77,6 @@ def normal_error_deg(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) 
     return torch.rad2deg(torch.atan2(sin, cos)).mean(-1)
 
 
-def _unique_edges(faces: torch.Tensor) -> torch.Tensor:
-    """Each undirected edge of a triangle mesh once.
-
-    Args:
-        faces: LongTensor of shape (F, 3).
-
-    Returns:
-        LongTensor of shape (E, 2), each row (i, j) with i < j, rows sorted.
-    """
-    edges = faces[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2)  # (3F, 2): interior edges twice
-    # Sorting the endpoints makes (i, j) and (j, i) one row, so torch.unique drops the twin.
-    return torch.unique(edges.sort(dim=1).values, dim=0)
-
-
 def edge_distortion(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
     """Mean over the unique edges of |len_pred / len_gt - 1|.
 
@@ -104,7 +92,7 @@ def edge_distortion(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) -
         FloatTensor of shape (...), dimensionless.
     """
     _check_pair(pred, gt, faces)
-    edges = _unique_edges(faces)  # (E, 2)
+    edges = unique_edges(faces)  # (E, 2)
 
     def lengths(v: torch.Tensor) -> torch.Tensor:  # (..., N, 3) -> (..., E)
         return torch.linalg.vector_norm(v[..., edges[:, 0], :] - v[..., edges[:, 1], :], dim=-1)

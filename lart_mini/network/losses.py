@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import torch
 
+from .edges import directed_edges
+
 
 def _check_xyz(name: str, x: torch.Tensor, min_dims: int = 2) -> None:
     if x.dim() < min_dims or x.shape[-1] != 3:
@@ -206,9 +208,7 @@ def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor,
     # Directed edges of every face, both ways, with each sample's vertices offset into one
     # flat index space: (B * F * 6,) sources and destinations.
     offset = (torch.arange(B, device=faces.device) * N)[:, None, None]  # (B, 1, 1)
-    f = faces + offset  # (B, F, 3)
-    src = torch.cat([f[..., 0], f[..., 1], f[..., 2], f[..., 1], f[..., 2], f[..., 0]], dim=-1).reshape(-1)
-    dst = torch.cat([f[..., 1], f[..., 2], f[..., 0], f[..., 0], f[..., 1], f[..., 2]], dim=-1).reshape(-1)
+    src, dst = (e.reshape(-1) for e in directed_edges(faces + offset))  # (B * F * 6,) each
     degree = torch.zeros(B * N, dtype=pred.dtype, device=pred.device).index_add_(
         0, src, torch.ones_like(src, dtype=pred.dtype)).clamp_min(1)  # (B*N,)
 

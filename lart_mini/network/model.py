@@ -60,7 +60,14 @@ class LART(nn.Module):
                           if config.use_attention else None)
         self.decoder = SPAdaINDecoder(C, config.decoder_channels, config.output)
 
-    def _check_inputs(self, driving: torch.Tensor, target: torch.Tensor, frame_offset: int) -> None:
+    def check_inputs(self, driving: torch.Tensor, target: torch.Tensor, frame_offset: int = 0) -> None:
+        """Raise InputError naming what is wrong with a forward pass's inputs (nothing when right).
+
+        The one place the model's input contract lives, so `transfer` and training check
+        what `forward` checks. driving: (B, T, N1, 3); target: (B, N2, 3); both finite
+        floating point with one B; frame_offset: the window's first frame, within the
+        temporal embedding's max_frames when the model has one.
+        """
         if driving.dim() != 4 or driving.shape[-1] != 3:
             raise InputError(f"driving must have shape (B, T, N1, 3), got {_shape_str(driving)}")
         if target.dim() != 3 or target.shape[-1] != 3:
@@ -105,7 +112,7 @@ class LART(nn.Module):
         Returns:
             FloatTensor of shape (B, T, N2, C), or (B, T, S, C) with an index.
         """
-        self._check_inputs(driving, target, frame_offset)
+        self.check_inputs(driving, target, frame_offset)
         prepared = self.prepare_target(target)
         if index is not None:
             prepared = prepared.subset(index)  # (B, S, ...)
@@ -205,7 +212,7 @@ class LART(nn.Module):
             FloatTensor of shape (B, T, N2, 3): the target in each driving pose, metres,
             in the target's vertex order.
         """
-        self._check_inputs(driving, target, frame_offset)
+        self.check_inputs(driving, target, frame_offset)
         prepared = self.prepare_target(target)  # once for encoding and decoding
         return self.decode(self.latents(self.encode_frames(driving), prepared, frame_offset), target, prepared=prepared)
 
@@ -228,6 +235,6 @@ class LART(nn.Module):
         if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
             raise InputError(f"driving_frame must have shape (B, N1, 3), "
                              f"got {_shape_str(driving_frame)}")
-        self._check_inputs(driving_frame[:, None], target, 0)
+        self.check_inputs(driving_frame[:, None], target, 0)
         return self.attention.weights(self.encoder(target, self.surface_weights(target)),
                                       self.encoder(driving_frame, self.surface_weights(driving_frame)))

@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from .edges import directed_edges
+
 
 def ring_subset(faces: np.ndarray, num_vertices: int, size: int,
                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -37,8 +39,7 @@ def ring_subset(faces: np.ndarray, num_vertices: int, size: int,
     if not 1 <= size <= num_vertices:
         raise ValueError(f"size must be in [1, {num_vertices}], got {size}")
     # Directed edges both ways -> each vertex's neighbours as a CSR (starts, neighbours).
-    src = faces[:, [0, 1, 2, 1, 2, 0]].reshape(-1)
-    dst = faces[:, [1, 2, 0, 0, 1, 2]].reshape(-1)
+    src, dst = directed_edges(faces)
     order = np.argsort(src, kind="stable")
     neighbours = dst[order]
     starts = np.searchsorted(src[order], np.arange(num_vertices + 1))

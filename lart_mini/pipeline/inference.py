@@ -108,7 +108,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     driving, target = centre(driving * d_scale).to(device), centre(target * t_scale).to(device)
     B, T = driving.shape[:2]
     length = min(window, T)  # every window has this length (the last is flush with the end)
-    model._check_inputs(driving[:, :length], target, 0)
+    model.check_inputs(driving[:, :length], target, 0)
     # Each frame's own work, in chunks so memory stays that of a chunk.
     frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + frames_per_pass])
                                 for s in range(0, T, frames_per_pass)])

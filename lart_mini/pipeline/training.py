@@ -165,7 +165,7 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
     """
     cfg = model.config
     driving, target, gt = batch["driving"], batch["target"], batch["ground_truth"]
-    model._check_inputs(driving, target, 0)
+    model.check_inputs(driving, target, 0)
     prepared = model.prepare_target(target)  # once for the encoder, both decodes and the subset
     faces, complete = batch["target_faces"], None
     if 0 < decode_vertices < target.shape[1]:
