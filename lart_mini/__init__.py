@@ -11,7 +11,8 @@ from lart_mini.network.model import LART
 from lart_mini.pipeline.checkpoint import CheckpointError, load_model, save_checkpoint
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import denoise, interpolate, load_pretrained, transfer
-from lart_mini.pipeline.training import TrainConfig, train
+from lart_mini.pipeline.run_config import TrainConfig
+from lart_mini.pipeline.training import train
 
 __all__ = [
     "LART", "LARTConfig", "TrainConfig", "train", "evaluate", "transfer", "interpolate", "denoise",

@@ -7,9 +7,10 @@ import pytest
 from data_gen import DOMAINS, TripletConfig, domain, make_triplet
 from lart_mini import LARTConfig
 from lart_mini.pipeline.checkpoint import load_model
-from lart_mini.cli import _resolve_config
+from lart_mini.pipeline.run_config import resolve_config
 from lart_mini.pipeline.evaluation import evaluate
-from lart_mini.pipeline.training import load_run_config, train
+from lart_mini.pipeline.run_config import load_run_config
+from lart_mini.pipeline.training import train
 
 from helpers import TINY
 
@@ -44,7 +45,7 @@ def test_domains_draw_different_samples_and_refuse_unknown_names():
 
 @pytest.mark.parametrize("name", ["quadruped", "hand"])
 def test_committed_domain_configs_train_and_evaluate(name, tmp_path):
-    model_config, train_config = load_run_config(_resolve_config(f"{name}_small"))
+    model_config, train_config = load_run_config(resolve_config(f"{name}_small"))
     assert train_config.domain == name
     tc = replace(train_config, steps=2, batch_size=1, log_every=1, checkpoint_every=2, phase2_start=0.5,
                  init_from=None)  # the shipped weights are not the tiny network's

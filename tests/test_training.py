@@ -10,7 +10,8 @@ from lart_mini.cli import main as cli
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import interpolate, transfer
 from lart_mini.network.losses import pmd
-from lart_mini.pipeline.training import TrainConfig, batch_for_step, load_run_config, pick_device, train, _datasets
+from lart_mini.pipeline.run_config import TrainConfig, load_run_config, pick_device
+from lart_mini.pipeline.training import batch_for_step, train, _datasets
 
 from helpers import TINY
 

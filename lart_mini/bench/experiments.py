@@ -37,7 +37,8 @@ from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import load_model
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import denoise, interpolate, transfer
-from lart_mini.pipeline.training import TrainConfig, pick_device, train
+from lart_mini.pipeline.run_config import TrainConfig, pick_device
+from lart_mini.pipeline.training import train
 from .flops import matmul_rate
 from .report import markdown, memory_fit
 from .train_speed import measure as measure_training

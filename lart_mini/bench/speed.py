@@ -20,7 +20,7 @@ import torch
 
 from lart_mini.pipeline.checkpoint import load_model
 from lart_mini.pipeline.inference import transfer
-from lart_mini.pipeline.training import pick_device
+from lart_mini.pipeline.run_config import pick_device
 from .flops import model_flops
 
 
