@@ -173,8 +173,12 @@ def test_evaluate_reports_the_no_motion_baseline():
     by_hand = [pmd(torch.tensor(t.target)[None].expand(3, -1, -1), torch.tensor(t.ground_truth))
                for t in (make_triplet(TripletConfig(split="seen", length=3), i) for i in range(3))]
     assert abs(out["no_motion_pmd"] - float(torch.stack(by_hand).mean())) < 1e-9
-    scored = evaluate(_tiny_model(), "unseen", samples=2)
+    scored = evaluate(_tiny_model(), "unseen", samples=4, batch_size=2)
     assert scored["pmd"] > 0 and "no_motion_pmd" in scored
+    for family, r in scored["families"].items():  # every family with its own interval around its mean
+        lo, hi = r["pmd_ci95"]
+        assert lo <= r["pmd"] <= hi and r["samples"] >= 1, family
+    assert sum(r["samples"] for r in scored["families"].values()) == 4
 
 
 def test_run_configs_load_and_cli_evaluates_a_checkpoint(tmp_path, capsys):

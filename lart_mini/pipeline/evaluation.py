@@ -70,7 +70,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         "no_motion_edge_distortion"} and, with a model, "pmd" (m^2), "pmd_ci95" ([lo, hi]
         in m^2, a 95% bootstrap interval of the mean over samples), "normal_error_deg"
         and "edge_distortion". Surface metrics are means over frames, then samples.
-        "families" holds the same means per motion family (no interval).
+        "families" holds the same per motion family, each with its own interval (wide where
+        a family has few samples: the split's families share its `samples`).
     """
     ds = TripletDataset(TripletConfig(
         split=split, frames=frames, driving_resolution=resolution,
@@ -97,7 +98,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     out = {"split": split, "samples": samples, **_summary(rows, model is not None)}
     families = sorted({r["family"] for r in rows})
     out["families"] = {f: {"samples": sum(r["family"] == f for r in rows),
-                           **_summary([r for r in rows if r["family"] == f], model is not None, ci=False)}
+                           **_summary([r for r in rows if r["family"] == f], model is not None)}
                        for f in families}
     return out
 
@@ -121,13 +122,13 @@ def _scores(pred, target, gt, faces, keep=None) -> dict:
     return out
 
 
-def _summary(rows: list[dict], with_model: bool, ci: bool = True) -> dict:
+def _summary(rows: list[dict], with_model: bool) -> dict:
     """Means over samples of `_scores` rows, and a 95% bootstrap interval of the mean PMD."""
     keys = ["no_motion_pmd", "no_motion_normal_error_deg", "no_motion_edge_distortion"]
     if with_model:
         keys += ["pmd", "normal_error_deg", "edge_distortion"]
     out = {k: float(np.mean([r[k] for r in rows])) for k in keys}
-    if with_model and ci:
+    if with_model:
         out["pmd_ci95"] = list(bootstrap_ci([r["pmd"] for r in rows], resamples=1000, level=0.95, seed=0))
     return out
 
