@@ -154,6 +154,27 @@ def test_correspondence_map():
     torch.testing.assert_close(weights.sum(-1), torch.ones(B, N2, dtype=torch.float64))
 
 
+def test_key_correspondence_is_the_attention_forward_computes():
+    for max_keys in (5, 64):  # a subsample of the 7 driving vertices, then all of them
+        model = make_model(max_keys=max_keys)
+        driving, target = make_inputs(t=1)
+        weights, keys = model.key_correspondence(driving[:, 0], target)
+        K = min(N1, max_keys)
+        assert weights.shape == (B, N2, K) and keys.shape == (B, K)
+        torch.testing.assert_close(weights.sum(-1), torch.ones(B, N2, dtype=torch.float64))
+        # weights @ values of those keys, scaled by gamma, is what the attention adds to the pose code
+        frames = model.encode_frames(driving)
+        prepared = model.prepare_target(target)
+        codes = model.window_codes(frames)
+        z = model.latents(frames, prepared, codes=codes)
+        features = model.encoder(driving[:, 0], model.surface_weights(driving[:, 0]))
+        values = model.attention.to_v(features.gather(1, keys[..., None].expand(-1, -1, C)))  # (B, K, C)
+        added = model.attention.gamma * weights @ values  # (B, N2, C)
+        torch.testing.assert_close(z[:, 0], codes[:, 0, None] + added)
+        expected = farthest_point_indices(driving[:, 0], K) if K < N1 else torch.arange(N1).expand(B, N1)
+        assert torch.equal(keys, expected)
+
+
 def test_farthest_point_sampling_is_order_invariant():
     g = torch.Generator().manual_seed(5)
     xyz = torch.randn(2, 30, 3, generator=g)

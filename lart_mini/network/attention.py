@@ -6,7 +6,7 @@ driving features (values). The nearest released code is CGT's block:
 ``Z = gamma * attention + pose code``, gamma a learned scalar that starts at 0, so
 training starts as NPT's max-pooling model and lets the correspondence in gradually.
 
-Cost (DESIGN "cost facts"): the queries are processed in chunks, and a driving mesh with
+Cost (ours; the paper gives no bound): the queries are processed in chunks, and a driving mesh with
 more than ``max_keys`` vertices is attended through an order-invariant subsample of its
 vertices, so cost and memory stay linear in N1 and N2.
 

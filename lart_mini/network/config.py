@@ -49,7 +49,7 @@ class LARTConfig:
             it was meshed; "vertex" is NPT's plain vertex average (checkpoints written
             before this flag existed load with it).
 
-    Cost bounds (paper silent; DESIGN "cost facts"):
+    Cost bounds (the paper gives none; ours keep time and memory linear in N1 and N2):
         attention_chunk: queries processed at once, so at most
             B * T * attention_chunk * min(N1, max_keys) attention weights exist at a time.
         max_keys: if N1 > max_keys the keys and values come from max_keys driving

@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 from lart_mini.meshes.validate import InputError
-from .attention import CrossAttention
+from .attention import CrossAttention, farthest_point_indices
 from .cache import EncodedFrames, PreparedTarget
 from .config import LARTConfig
 from .decoder import SPAdaINDecoder
@@ -221,7 +221,8 @@ class LART(nn.Module):
         """Soft correspondence of one driving frame, for SMALL meshes (notebooks).
 
         Row n is the attention distribution of target vertex n over all driving vertices
-        (no ``max_keys`` subsample, so it is what ``forward`` uses when N1 <= max_keys).
+        (no ``max_keys`` subsample, so it is what ``forward`` uses only when N1 <= max_keys;
+        `key_correspondence` gives the one it uses always).
 
         Args:
             driving_frame: FloatTensor of shape (B, N1, 3), metres.
@@ -238,3 +239,33 @@ class LART(nn.Module):
         self.check_inputs(driving_frame[:, None], target, 0)
         return self.attention.weights(self.encoder(target, self.surface_weights(target)),
                                       self.encoder(driving_frame, self.surface_weights(driving_frame)))
+
+    @torch.no_grad()
+    def key_correspondence(self, driving_frame: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The soft correspondence `forward` really computes: over the frame's attention keys.
+
+        Above ``max_keys`` driving vertices the keys are the farthest-point subsample
+        (`CrossAttention.select_keys`); at or below it, every driving vertex.
+
+        Args:
+            driving_frame: FloatTensor of shape (B, N1, 3), metres.
+            target: FloatTensor of shape (B, N2, 3), metres.
+
+        Returns:
+            (weights, keys): FloatTensor of shape (B, N2, K), rows summing to 1, and
+            LongTensor of shape (B, K), the driving vertex behind each key;
+            K = min(N1, max_keys).
+        """
+        if self.attention is None:
+            raise InputError("key_correspondence needs config.use_attention=True")
+        if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
+            raise InputError(f"driving_frame must have shape (B, N1, 3), got {_shape_str(driving_frame)}")
+        self.check_inputs(driving_frame[:, None], target, 0)
+        B, N1, _ = driving_frame.shape
+        if N1 > self.attention.max_keys:
+            keys = farthest_point_indices(driving_frame, self.attention.max_keys)  # (B, K)
+        else:
+            keys = torch.arange(N1, device=driving_frame.device).expand(B, N1)
+        features = self.encoder(driving_frame, self.surface_weights(driving_frame))  # (B, N1, C)
+        chosen = features.gather(1, keys[..., None].expand(-1, -1, features.shape[-1]))  # (B, K, C)
+        return self.attention.weights(self.encoder(target, self.surface_weights(target)), chosen), keys
