@@ -1,18 +1,19 @@
 """data_gen: procedural articulated bodies with exact ground truth (a licence-free SMPL/AMASS stand-in).
 
-Templates (`humanoid`), a shape space (`Shape`, `sample_shape`), a motion library
-(`FAMILIES`, `sample_motion`), posing by linear blend skinning (`pose`) and supervised
-triplets for motion transfer (`TripletConfig`, `make_triplet`, `TripletDataset`).
-Metres, Y up, facing +Z, left = +X.
+Three bodies (`data_gen.bodies`: human, quadruped, hand), each reached through
+`domain(name)`; the human's template (`humanoid`), shape space (`Shape`, `sample_shape`),
+motion library (`FAMILIES`, `sample_motion`) and posing by linear blend skinning (`pose`)
+are re-exported here as the default body. Supervised triplets for motion transfer
+(`TripletConfig`, `make_triplet`, `TripletDataset`) for any body. Metres, Y up, facing +Z,
+left = +X.
 """
+from .bodies.human import (DISTRIBUTION, FAMILIES, JOINT_NAMES, PARENTS, RESOLUTIONS, SEEN_FAMILIES,
+                           UNSEEN_FAMILIES, Motion, Shape, humanoid, pose, sample_motion, sample_shape, shaped_rest)
 from .dataset import SPLITS, Triplet, TripletConfig, TripletDataset, centre, make_triplet
 from .domains import DOMAINS, Domain, domain
-from .humanoid import RESOLUTIONS, humanoid
-from .motions import FAMILIES, FPS, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, frame_times, sample_motion
-from .pose import pose
+from .motions import FPS, frame_times
 from .render import render_grid
-from .shapes import DISTRIBUTION, Shape, sample_shape, shaped_rest
-from .skeleton import JOINT_NAMES, PARENTS, Skeleton
+from .skeleton import Skeleton
 from .template import Template
 
 __all__ = [

@@ -4,10 +4,10 @@ A sample: driving = shape A doing motion m over T frames; target = shape B at re
 a random pose; ground truth = shape B doing m. The joint angles are shared, so the ground
 truth is exact. Every mesh (each frame) is centred on its bounding-box centre.
 
-Splits (fixed, `SPLITS`):
-    train:  SEEN_FAMILIES, shapes from a pool of TRAIN_IDENTITIES training identities.
-    seen:   SEEN_FAMILIES with held-out parameter seeds, held-out shapes.
-    unseen: UNSEEN_FAMILIES (never trained on), held-out shapes.
+Splits (fixed, `SPLITS`), for every body domain (`data_gen.domains`):
+    train:  the domain's seen families, shapes from a pool of TRAIN_IDENTITIES training identities.
+    seen:   the seen families with held-out parameter seeds, held-out shapes.
+    unseen: the unseen families (never trained on), held-out shapes.
 
 Every sample is a pure function of (seed, split, index): the same seed gives the same data
 in any order, on any worker.
@@ -25,16 +25,16 @@ import torch
 from torch.utils.data import Dataset
 
 from .atomic import atomic_open
-from .domains import DOMAINS, domain
+from .domains import domain
 from .explore import EXPLORE
-from .motions import SEEN_FAMILIES, UNSEEN_FAMILIES, frame_times
+from .motions import frame_times
 
-#: Split name -> (code in the seed sequence, the human's motion families, default length);
-#: other domains use their own seen / unseen families (`data_gen.domains`).
+#: Split name -> (code in the seed sequence, which of the domain's families: "seen" or
+#: "unseen" (`Domain.seen` / `Domain.unseen`), default length).
 SPLITS = {
-    "train": (0, SEEN_FAMILIES, 100_000),
-    "seen": (1, SEEN_FAMILIES, 128),
-    "unseen": (2, UNSEEN_FAMILIES, 128),
+    "train": (0, "seen", 100_000),
+    "seen": (1, "seen", 128),
+    "unseen": (2, "unseen", 128),
 }
 TRAIN_IDENTITIES = 200
 _SHAPE_POOL_STREAM = 7  # seed-sequence tag of the training identity pool
@@ -155,12 +155,9 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     if not 0 <= index < config.num_samples:
         raise IndexError(f"index {index} out of range for {config.num_samples} samples")
     dom = domain(config.domain)
-    code = SPLITS[config.split][0]
-    families = dom.unseen if config.split == "unseen" else dom.seen
-    # The domain joins the seed sequence only when it is not the human, so the human's
-    # samples stay what they were before other domains existed.
-    stream = [config.seed, code, index] + ([DOMAINS.index(dom.name)] if dom.name != "human" else [])
-    rng = np.random.default_rng(stream)
+    code, side, _ = SPLITS[config.split]
+    families = getattr(dom, side)
+    rng = np.random.default_rng([config.seed, code, index, *dom.seed_tag])
     # Drawn only when asked for, so samples without exploring motions keep their old streams.
     if config.explore_prob > 0 and rng.uniform() < config.explore_prob:
         families = (EXPLORE,)

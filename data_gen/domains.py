@@ -1,9 +1,9 @@
 """The body domains triplets can be drawn from: the human, a quadruped, a hand.
 
-Each domain bundles a template builder, a shape space, a motion library with its seen /
-unseen split, posing, and its size range (`scale`, the largest bounding-box side in metres,
-a factor of ten wide: user meshes outside it are taken to be in other units). The
-quadruped and hand modules are imported on first use.
+Each domain is one body package (`data_gen.bodies.<name>`, imported on first use) bundled
+the same way: a template builder, a shape space, a motion library with its seen / unseen
+split, posing, and its size range (`scale`, the largest bounding-box side in metres, a
+factor of ten wide: user meshes outside it are taken to be in other units).
 """
 from __future__ import annotations
 
@@ -18,17 +18,26 @@ class Domain:
 
     Attributes:
         name: "human", "quadruped" or "hand".
-        template: resolution name -> Template. resolutions: the names it accepts.
+        template: resolution name -> Template. resolutions: the names it accepts, coarse to fine.
+        shape: the body's Shape class (keyword arguments: the parameters of `distribution`).
+        distribution: parameter -> (mean, sd) of the shape space (z truncated to +-shapes.TRUNCATION).
         sample_shape: rng -> shape (with .to_dict()). shaped_rest: (template, shape) -> (vertices, skeleton).
         sample_motion: (rng, families) -> Motion. pose: (template, shape, motion, times) -> (T, N, 3).
         motion: the domain's Motion class (`Motion.typical(family)` is a family at its typical parameters).
         families: every motion family; seen / unseen: the split (disjoint, covering families).
         scale: (lo, hi) metres, hi = 10 lo.
+        seed_tag: appended to (seed, split, index) in the seed sequence of the domain's samples.
+        extremity_mask: (rest vertices, faces, skeleton) -> (F,) bool near the hands, head and
+            feet, for the `subdivided_extremities` variant; None where the body defines none.
+        out_of_range_shape: (rng, z_range) -> a shape outside the training truncation, for the
+            `out_of_range` variant; None where the body defines none.
     """
 
     name: str
     template: Callable
     resolutions: tuple[str, ...]
+    shape: type
+    distribution: dict
     sample_shape: Callable
     shaped_rest: Callable
     sample_motion: Callable
@@ -38,26 +47,28 @@ class Domain:
     seen: tuple[str, ...]
     unseen: tuple[str, ...]
     scale: tuple[float, float]
-
-
-def _human() -> Domain:
-    from .humanoid import RESOLUTIONS, humanoid
-    from .motions import FAMILIES, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, sample_motion
-    from .pose import pose
-    from .shapes import sample_shape, shaped_rest
-
-    return Domain("human", humanoid, tuple(RESOLUTIONS), sample_shape, shaped_rest, sample_motion, pose, Motion,
-                  tuple(FAMILIES), tuple(SEEN_FAMILIES), tuple(UNSEEN_FAMILIES), (0.3, 3.0))
-
-
-def _module(name: str) -> Domain:
-    m = importlib.import_module(f"data_gen.{name}")
-    return Domain(m.NAME, m.template, tuple(m.RESOLUTIONS), m.sample_shape, m.shaped_rest, m.sample_motion,
-                  m.pose, m.Motion, tuple(m.FAMILIES), tuple(m.SEEN_FAMILIES), tuple(m.UNSEEN_FAMILIES), tuple(m.SCALE))
+    seed_tag: tuple[int, ...]
+    extremity_mask: Callable | None = None
+    out_of_range_shape: Callable | None = None
 
 
 DOMAINS = ("human", "quadruped", "hand")
+#: The human's samples were drawn before other domains existed: its seed sequence has no tag,
+#: so they stay what they were; every other domain's carries its index in DOMAINS.
+_SEED_TAGS = {"human": (), "quadruped": (1,), "hand": (2,)}
 _CACHE: dict[str, Domain] = {}
+
+
+def _load(name: str) -> Domain:
+    body = importlib.import_module(f"data_gen.bodies.{name}")
+    return Domain(
+        name=body.NAME, template=body.template, resolutions=tuple(body.RESOLUTIONS), shape=body.Shape,
+        distribution=body.DISTRIBUTION, sample_shape=body.sample_shape, shaped_rest=body.shaped_rest,
+        sample_motion=body.sample_motion, pose=body.pose, motion=body.Motion, families=tuple(body.FAMILIES),
+        seen=tuple(body.SEEN_FAMILIES), unseen=tuple(body.UNSEEN_FAMILIES), scale=tuple(body.SCALE),
+        seed_tag=_SEED_TAGS[name], extremity_mask=getattr(body, "extremity_mask", None),
+        out_of_range_shape=getattr(body, "out_of_range_shape", None),
+    )
 
 
 def domain(name: str = "human") -> Domain:
@@ -65,5 +76,5 @@ def domain(name: str = "human") -> Domain:
     if name not in DOMAINS:
         raise ValueError(f"domain must be one of {DOMAINS}, got {name!r}")
     if name not in _CACHE:
-        _CACHE[name] = _human() if name == "human" else _module(name)
+        _CACHE[name] = _load(name)
     return _CACHE[name]

@@ -1,6 +1,6 @@
 """A training-only motion source that sweeps the whole pose space: smooth random DOF trajectories.
 
-The named families (`motions.FAMILIES` and each domain's) are a small library of movements;
+The named families (each body's FAMILIES, data_gen.bodies) are a small library of movements;
 held-out families (the human's bow flexes the pelvis to 0.8 rad, kick takes the ankle to
 -0.5) leave the poses the seen families make, and a model trained on those alone is asked
 to extrapolate. NPT trained on random SMPL poses for this reason. Here a motion of the

@@ -1,24 +1,29 @@
-"""Posing: a template with a shape, driven by a motion, as a (T, N, 3) sequence.
+"""Posing, for any body: a shaped template driven by a motion, as a (T, N, 3) sequence.
+
+Every body poses the same way: its shape's rest mesh and skeleton (the body's
+`shaped_rest`), forward kinematics, linear blend skinning; only the shape space differs,
+so each body's `pose` is `posing(its shaped_rest)`.
 
 Dimensions: T frames, N vertices, J joints.
 """
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from .motions import Motion
-from .shapes import Shape, shaped_rest
 from .skeleton import forward_kinematics, linear_blend_skinning, posed_joints
 from .template import Template
 
 
 def animate(template: Template, rest_vertices: np.ndarray, skeleton, motion: Motion | None, times=None,
             root_scale: float = 1.0, rotations: np.ndarray | None = None, with_joints: bool = False):
-    """A shaped rest mesh driven by a motion, for any domain (vectorised LBS).
+    """A shaped rest mesh driven by a motion, for any body (vectorised LBS).
 
     Args:
         template: supplies the skinning weights. rest_vertices: (N, 3) and skeleton: the
-            shaped rest body (the domain's `shaped_rest`).
+            shaped rest body (the body's `shaped_rest`).
         motion: a sampled Motion evaluated at `times` (T,) seconds; or None with explicit
             `rotations` (T, J, 3, 3) and no root translation.
         root_scale: the body's size relative to the mean body a motion's root translation
@@ -41,18 +46,24 @@ def animate(template: Template, rest_vertices: np.ndarray, skeleton, motion: Mot
     return (verts, posed_joints(g, skeleton)) if with_joints else verts
 
 
-def pose(template: Template, shape: Shape, motion: Motion | None, times=None,
-         rotations: np.ndarray | None = None, with_joints: bool = False):
-    """Pose the human template for a whole sequence at once (`animate` with the human's shapes).
+def posing(shaped_rest: Callable) -> Callable:
+    """The `pose` function of a body whose shapes `shaped_rest(template, shape) -> (vertices, skeleton)` applies."""
 
-    Args:
-        template: the rest mesh, skeleton and weights.
-        shape: body measurements (`shapes.Shape`).
-        motion: a sampled `motions.Motion`, evaluated at `times` (T,) seconds; or None
-            with explicit `rotations` (T, J, 3, 3) and no root translation.
-        with_joints: also return the posed joints.
+    def pose(template: Template, shape, motion: Motion | None, times=None, rotations: np.ndarray | None = None,
+             with_joints: bool = False):
+        """Pose a template with a shape for a whole sequence at once.
 
-    Returns:
-        vertices, float64 array of shape (T, N, 3), metres; and joints (T, J, 3) if asked.
-    """
-    return animate(template, *shaped_rest(template, shape), motion, times, shape.root_scale, rotations, with_joints)
+        Args:
+            template: the body's rest mesh, skeleton and weights.
+            shape: the body's measurements (its Shape); its `root_scale` scales the root motion.
+            motion: a sampled Motion of the body, evaluated at `times` (T,) seconds; or None
+                with explicit `rotations` (T, J, 3, 3) and no root translation.
+            with_joints: also return the posed joints.
+
+        Returns:
+            vertices, float64 array of shape (T, N, 3), metres; and joints (T, J, 3) if asked.
+        """
+        return animate(template, *shaped_rest(template, shape), motion, times, shape.root_scale, rotations,
+                       with_joints)
+
+    return pose

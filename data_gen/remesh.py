@@ -90,13 +90,12 @@ def local_subdivision_mask(rest_vertices: np.ndarray, faces: np.ndarray, centres
     return d2.min(axis=1) <= radius ** 2
 
 
-def extremity_mask(rest_vertices: np.ndarray, faces: np.ndarray, skeleton: Skeleton,
-                   joint_names=("left_wrist", "right_wrist", "head", "left_ankle", "right_ankle"),
-                   radius: float = 0.12) -> np.ndarray:
-    """(F,) bool: faces near the hands, head and feet of a body at rest.
+def extremity_mask(rest_vertices: np.ndarray, faces: np.ndarray, skeleton: Skeleton, joint_names: tuple[str, ...],
+                   radius: float) -> np.ndarray:
+    """(F,) bool: faces within `radius` metres of the rest joints `joint_names` (a body's hands, head, feet) at rest.
 
     Centres are the skeleton's rest joints, so `rest_vertices` (N, 3) must be in the same
-    frame (e.g. `shapes.shaped_rest(template, shape)`, template order, uncentred). A triplet's
+    frame (the body's `shaped_rest(template, shape)`, template order, uncentred). A triplet's
     target faces keep the template's face order (only vertex labels are shuffled), so a mask
     made on the template's faces applies to `Triplet.target_faces` as is, at rest or posed.
     """

@@ -1,8 +1,9 @@
-"""Joint tree, forward kinematics and linear blend skinning (LBS).
+"""Joint trees, forward kinematics and linear blend skinning (LBS), for any body.
 
 Conventions, shared by every template (SMPL's and glTF's): metres, Y up, the body
 faces +Z, the subject's left is +X. Every joint's rest frame is aligned with the world
 axes (as in SMPL), so a joint rotation is expressed directly in world axes at rest.
+Each body's joint names and parents are its own (`data_gen.bodies.<name>.template`).
 
 Dimensions: T frames, J joints, N vertices.
 """
@@ -11,17 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-#: SMPL's first 22 joints, in SMPL's order (the hands are mittens, so no finger joints).
-JOINT_NAMES = (
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee",
-    "spine2", "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot",
-    "neck", "left_collar", "right_collar", "head", "left_shoulder", "right_shoulder",
-    "left_elbow", "right_elbow", "left_wrist", "right_wrist",
-)
-#: Parent of each joint (-1 for the root), SMPL's kinematic tree.
-PARENTS = (-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19)
-JOINT_INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}
 
 
 @dataclass(frozen=True)

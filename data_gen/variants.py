@@ -3,15 +3,15 @@
 `variant_triplet(config, index, variant)` changes only the target (and its ground truth) of
 `make_triplet(config, index)`; the driving sequence, motion and shapes are the same sample's.
 
-    subdivided_extremities: hands, head and feet (`remesh.extremity_mask`) subdivided twice,
-        closed by green splits; the rest of the mesh untouched (human only).
+    subdivided_extremities: hands, head and feet (the body's `extremity_mask`) subdivided
+        twice, closed by green splits; the rest of the mesh untouched (the human only).
     uniform_subdivision: every face split 1-to-4 once (4F faces).
     decimated: the same body meshed at another resolution of the domain: the next coarser
         one if there is one, else the next finer (for "small": "smpl", 6,890 vertices,
         since no coarser human exists). Exact ground truth by `make_triplet` itself.
     out_of_range: the target shape with every parameter at 3 to 3.5 sd from its mean,
-        random sign, outside the +-2.5 sd truncation of training (human only; belly is
-        clipped to >= 0 as in `shapes.sample_shape`).
+        random sign, outside the +-2.5 sd truncation of training (the body's
+        `out_of_range_shape`: the human only; its belly is clipped to >= 0 as in sampling).
 
 For the subdivided variants the original (shuffled) vertices come first, then the new ones
 (shuffled among themselves when `config.shuffle`); `info["n_original"]` says how many, and
@@ -27,10 +27,8 @@ import numpy as np
 
 from .dataset import MAX_START, SPLITS, Triplet, TripletConfig, centre, make_triplet
 from .domains import domain
-from .motions import SEEN_FAMILIES, Motion, frame_times, sample_motion
-from .pose import pose
-from .remesh import densify_target, extremity_mask
-from .shapes import DISTRIBUTION, Shape, shaped_rest
+from .motions import frame_times
+from .remesh import densify_target
 
 VARIANTS = ("subdivided_extremities", "uniform_subdivision", "decimated", "out_of_range")
 #: |z| range of the out-of-range shapes, in standard deviations (training: |z| <= 2.5).
@@ -42,27 +40,19 @@ def _rng(config: TripletConfig, index: int) -> np.random.Generator:
     return np.random.default_rng([config.seed, SPLITS[config.split][0], index, _VARIANT_STREAM])
 
 
-def out_of_range_shape(rng: np.random.Generator, z_range=OUT_OF_RANGE_Z) -> Shape:
-    """A human shape with every parameter at mean +- sd * |z|, |z| ~ U(z_range), random sign."""
-    values = {name: mean + sd * rng.choice((-1.0, 1.0)) * rng.uniform(*z_range)
-              for name, (mean, sd) in DISTRIBUTION.items()}
-    values["belly"] = max(values["belly"], 0.0)  # a negative bulge is not a body
-    return Shape(**values)
-
-
 def _subdivided(config: TripletConfig, index: int, variant: str) -> Triplet:
     base = make_triplet(config, index)
     if variant == "uniform_subdivision":
         masks = [np.ones(len(base.target_faces), dtype=bool)]
     else:
         dom = domain(config.domain)
-        if dom.name != "human":
-            raise ValueError(f"{variant!r} is defined for the human only, got domain {dom.name!r}")
+        if dom.extremity_mask is None:
+            raise ValueError(f"{variant!r} needs a body with an extremity_mask (the human), got domain {dom.name!r}")
         # The mask is made on the shaped rest body in template order: face order is the
         # template's in the triplet too, so it applies whether the target is at rest or posed.
         tmpl = dom.template(config.target_resolution)
-        rest, skeleton = dom.shaped_rest(tmpl, Shape(**base.info["target_shape"]))
-        mask = extremity_mask(rest, tmpl.faces, skeleton)
+        rest, skeleton = dom.shaped_rest(tmpl, dom.shape(**base.info["target_shape"]))
+        mask = dom.extremity_mask(rest, tmpl.faces, skeleton)
         masks = [mask, mask]
     target, gt, faces, n = densify_target(base.target, base.ground_truth, base.target_faces, masks)
     if config.shuffle:  # the new vertices' order (sorted edges) would tell their parents apart
@@ -84,21 +74,22 @@ def _decimated(config: TripletConfig, index: int) -> Triplet:
 
 
 def _out_of_range(config: TripletConfig, index: int) -> Triplet:
-    if config.domain != "human":
-        raise ValueError(f"'out_of_range' is defined for the human only, got domain {config.domain!r}")
+    dom = domain(config.domain)
+    if dom.out_of_range_shape is None:
+        raise ValueError(f"'out_of_range' needs a body with an out_of_range_shape (the human), got domain {dom.name!r}")
     base = make_triplet(config, index)
     rng = _rng(config, index)
-    shape = out_of_range_shape(rng)
-    tmpl = domain("human").template(config.target_resolution)
+    shape = dom.out_of_range_shape(rng, OUT_OF_RANGE_Z)
+    tmpl = dom.template(config.target_resolution)
     # The same motion and window as the sample (rebuilt from its info), on the new shape.
-    motion = Motion(base.info["family"], dict(base.info["params"]))
+    motion = dom.motion(base.info["family"], dict(base.info["params"]))
     times = frame_times(config.frames, base.info["start"], config.frame_step)
     perm = base.target_perm  # same template, so the sample's shuffle and faces apply as is
-    gt = centre(pose(tmpl, shape, motion, times))[:, perm]
+    gt = centre(dom.pose(tmpl, shape, motion, times))[:, perm]
     if base.info["target_at_rest"]:
-        target = centre(shaped_rest(tmpl, shape)[0])
+        target = centre(dom.shaped_rest(tmpl, shape)[0])
     else:  # make_triplet does not record the target's pose: draw one the same way
-        target = centre(pose(tmpl, shape, sample_motion(rng, SEEN_FAMILIES), [rng.uniform(0.0, MAX_START)])[0])
+        target = centre(dom.pose(tmpl, shape, dom.sample_motion(rng, dom.seen), [rng.uniform(0.0, MAX_START)])[0])
     info = {**base.info, "variant": "out_of_range", "target_shape": shape.to_dict(), "n_original": len(perm)}
     return Triplet(base.driving, target[perm], gt, base.driving_faces, base.target_faces, base.driving_perm, perm,
                    info)

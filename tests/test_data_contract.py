@@ -26,12 +26,12 @@ EVERY = 25
 
 def _shape_class(name):
     if name == "human":
-        from data_gen.shapes import Shape
+        from data_gen.bodies.human import Shape
         return Shape
     if name == "hand":
-        from data_gen.hand import HandShape
+        from data_gen.bodies.hand import HandShape
         return HandShape
-    from data_gen.quadruped import QuadrupedShape
+    from data_gen.bodies.quadruped import QuadrupedShape
     return QuadrupedShape
 
 

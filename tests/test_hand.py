@@ -6,7 +6,7 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from data_gen import hand
+from data_gen.bodies import hand
 from data_gen.motions import AMPLITUDE, FREQUENCY, frame_times
 from data_gen.skeleton import forward_kinematics, linear_blend_skinning, posed_joints
 

@@ -2,9 +2,10 @@
 import numpy as np
 import pytest
 
-from data_gen import FAMILIES, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, frame_times, humanoid, pose, sample_motion
-from data_gen.motions import AMPLITUDE, DOFS, dofs_to_rotations
-from data_gen.shapes import sample_shape, shaped_rest
+from data_gen import (FAMILIES, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, frame_times, humanoid, pose, sample_motion,
+                      sample_shape, shaped_rest)
+from data_gen.bodies.human import DOFS, dofs_to_rotations
+from data_gen.motions import AMPLITUDE
 
 TIMES = frame_times(240)  # 8 s at 30 fps: several cycles of every family
 

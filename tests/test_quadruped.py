@@ -7,7 +7,7 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from data_gen import quadruped as q
+from data_gen.bodies import quadruped as q
 from data_gen.motions import AMPLITUDE, FREQUENCY, frame_times
 from data_gen.skeleton import forward_kinematics, linear_blend_skinning, posed_joints
 

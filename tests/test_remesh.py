@@ -74,7 +74,8 @@ def test_every_variant_is_a_real_motion_of_a_clean_shuffled_body(variant):
 
 
 def test_out_of_range_shape_is_outside_the_training_truncation():
-    from data_gen.shapes import DISTRIBUTION, TRUNCATION
+    from data_gen import DISTRIBUTION
+    from data_gen.shapes import TRUNCATION
 
     shape = variant_triplet(TripletConfig(frames=1), 2, "out_of_range").info["target_shape"]
     z = {k: (shape[k] - mean) / sd for k, (mean, sd) in DISTRIBUTION.items() if k != "belly"}

@@ -11,10 +11,10 @@ import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from data_gen import FAMILIES, Motion, humanoid, pose
+from data_gen import DISTRIBUTION, FAMILIES, Motion, Shape, humanoid, pose
 from data_gen.dataset import TripletConfig, make_triplet
 from data_gen.motions import AMPLITUDE, FREQUENCY, frame_times
-from data_gen.shapes import DISTRIBUTION, TRUNCATION, Shape
+from data_gen.shapes import TRUNCATION
 from lart_mini import LARTConfig
 from lart_mini.pipeline.checkpoint import read_checkpoint
 from lart_mini.pipeline.training import TrainConfig, train

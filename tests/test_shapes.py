@@ -2,8 +2,8 @@
 import numpy as np
 import trimesh
 
-from data_gen import DISTRIBUTION, Shape, humanoid, shaped_rest
-from data_gen.shapes import TRUNCATION, sample_shape
+from data_gen import DISTRIBUTION, Shape, humanoid, sample_shape, shaped_rest
+from data_gen.shapes import TRUNCATION
 
 
 def _extreme(sign_per_param):

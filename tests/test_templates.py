@@ -4,7 +4,7 @@ import pytest
 import trimesh
 
 from data_gen import JOINT_NAMES, PARENTS, humanoid
-from data_gen.humanoid import primitives, rest_skeleton
+from data_gen.bodies.human import primitives, rest_skeleton
 from data_gen.skeleton import forward_kinematics, linear_blend_skinning
 
 COUNTS = {"small": 1200, "smpl": 6890, "detailed": 28000}

@@ -27,10 +27,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from data_gen import humanoid, make_triplet, shaped_rest
+from data_gen import Shape, humanoid, make_triplet, shaped_rest
 from data_gen.atomic import atomic_open
 from data_gen.dataset import TripletConfig, centre
-from data_gen.shapes import Shape
 
 from lart_mini.network.config import LARTConfig
 from lart_mini.network.losses import pmd

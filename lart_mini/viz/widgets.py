@@ -173,7 +173,7 @@ def body_explorer(template, parameters=("height", "leg_length", "arm_girth", "be
     Args:
         template: a ``data_gen.Template``, e.g. ``data_gen.humanoid("small")``.
         parameters: names of ``data_gen.Shape`` fields to expose; each slider spans the
-            sampling range mean +- 2.5 sd (``data_gen.shapes.DISTRIBUTION``).
+            sampling range mean +- 2.5 sd (``data_gen.DISTRIBUTION``).
         families: motion family names for the drop-down (default: all of them).
         duration: length of the time slider, seconds.
 

@@ -1,4 +1,4 @@
-"""A procedural humanoid template: SMPL's 22-joint layout, one closed triangle mesh.
+"""The human's template: SMPL's 22-joint layout, one closed triangle mesh (`humanoid`).
 
 The body is a smooth union of round cones and ellipsoids around the rest skeleton (an
 A-pose, arms 45 degrees down, so limbs stay apart for meshing and skinning), meshed by
@@ -14,10 +14,23 @@ import functools
 
 import numpy as np
 
-from .sdf import Ellipsoid, RoundCone
-from .skeleton import JOINT_INDEX as J
-from .skeleton import JOINT_NAMES, PARENTS, Skeleton
-from .template import Resolution, Template, build_template
+from ...remesh import extremity_mask as _extremity_mask
+from ...sdf import Ellipsoid, RoundCone
+from ...skeleton import Skeleton
+from ...template import Resolution, Template, build_template
+
+NAME = "human"
+#: SMPL's first 22 joints, in SMPL's order (the hands are mittens, so no finger joints).
+JOINT_NAMES = (
+    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee",
+    "spine2", "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot",
+    "neck", "left_collar", "right_collar", "head", "left_shoulder", "right_shoulder",
+    "left_elbow", "right_elbow", "left_wrist", "right_wrist",
+)
+#: Parent of each joint (-1 for the root), SMPL's kinematic tree.
+PARENTS = (-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19)
+JOINT_INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}
+J = JOINT_INDEX
 
 #: Vertex counts per resolution: a CPU tutorial size, SMPL's count, MG-cloth's scale.
 RESOLUTIONS = {
@@ -27,6 +40,10 @@ RESOLUTIONS = {
 }
 #: The resolution whose surface-diffused weights every other resolution copies.
 WEIGHT_REFERENCE = "smpl"
+#: The hands, head and feet: faces within EXTREMITY_RADIUS (m) of these rest joints, which
+#: the `subdivided_extremities` variant refines (data_gen.variants).
+EXTREMITIES = ("left_wrist", "right_wrist", "head", "left_ankle", "right_ankle")
+EXTREMITY_RADIUS = 0.12
 
 _SHOULDER = np.array([0.175, 1.425, -0.025])
 _ARM_DIR = np.array([np.cos(np.pi / 4), -np.sin(np.pi / 4), 0.0])  # A-pose, 45 degrees down
@@ -124,3 +141,12 @@ def humanoid(resolution: str = "small") -> Template:
     return build_template(
         f"humanoid-{resolution}", skeleton, primitives(skeleton, folds=res.fold_amplitude > 0), res, reference
     )
+
+
+#: Every body's template builder under one name (data_gen.domains).
+template = humanoid
+
+
+def extremity_mask(rest_vertices: np.ndarray, faces: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """(F,) bool: faces near the hands, head and feet of a shaped body at rest (vertices (N, 3), template order)."""
+    return _extremity_mask(rest_vertices, faces, skeleton, EXTREMITIES, EXTREMITY_RADIUS)
