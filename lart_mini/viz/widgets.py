@@ -101,8 +101,8 @@ def sequence_player(sequences, faces, titles=None, colours=None, fps=15, width=7
                     label="frame", values=None):
     """Side-by-side animated meshes with a Play button and a frame slider.
 
-    The "frames" can be any precomputed axis: time, an interpolation alpha (notebook 09)
-    or a noise level (notebook 10); `label` names the slider and `values` (T,) shows the
+    The "frames" can be any precomputed axis: time, an interpolation alpha (notebook 10)
+    or a noise level (notebook 11); `label` names the slider and `values` (T,) shows the
     quantity each step stands for.
 
     Args:
