@@ -4,7 +4,7 @@ import torch
 from helpers import TINY
 from lart_mini import LART, LARTConfig, transfer
 from lart_mini.network.losses import centre
-from lart_mini.pipeline.inference import _window_starts, _window_weights
+from lart_mini.pipeline.inference import window_starts, window_weights
 
 
 def _model(**kw):
@@ -22,8 +22,8 @@ def _windowed_the_old_way(model, driving, target, window, overlap):
     driving, target = centre(driving)[None], centre(target)[None]
     T, N2 = driving.shape[1], target.shape[1]
     out, weight = torch.zeros(1, T, N2, 3), torch.zeros(T)
-    for s in _window_starts(T, window, window - overlap):
-        w = _window_weights(T, s, s + window, overlap)
+    for s in window_starts(T, window, window - overlap):
+        w = window_weights(T, s, s + window, overlap)
         out[:, s:s + window] += w[None, :, None, None] * model(driving[:, s:s + window], target)
         weight[s:s + window] += w
     return (out / weight[None, :, None, None])[0]

@@ -41,15 +41,18 @@ def _check_window(model: LART, window: int) -> None:
         raise InputError(f"window must be at most the model's max_frames={model.config.max_frames}, got {window}")
 
 
-def _window_starts(T: int, window: int, hop: int) -> list[int]:
+def window_starts(T: int, window: int, hop: int) -> list[int]:
+    """First frames of the windows `transfer` slides over T frames: every `hop`, the last flush with the end."""
     starts = list(range(0, max(T - window, 0) + 1, hop))
     if starts[-1] + window < T:
         starts.append(T - window)  # a last window flush with the end
     return starts
 
 
-def _window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
-    """Blend weights of window [s, e): ramps over the overlapping frames, so they sum to 1."""
+def window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
+    """Blend weights (e - s,) of window [s, e) of T frames: rising and falling ramps over the
+    `overlap` frames it shares with a neighbour, 1 elsewhere (`transfer` divides each frame's
+    blended code by its total weight, which also covers a last window flush with the end)."""
     w = torch.ones(e - s)
     if overlap:
         ramp = torch.arange(1, overlap + 1, dtype=torch.float32) / (overlap + 1)
@@ -116,8 +119,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     # The temporal mixing, window by window, blended into one code per frame: (B, T, C).
     codes = torch.zeros(B, T, model.config.channels, device=device)
     weight = torch.zeros(T, device=device)
-    for s in _window_starts(T, window, window - overlap):
-        w = _window_weights(T, s, s + length, overlap).to(device)
+    for s in window_starts(T, window, window - overlap):
+        w = window_weights(T, s, s + length, overlap).to(device)
         codes[:, s:s + length] += w[None, :, None] * model.window_codes(frames.frames(s, s + length))
         weight[s:s + length] += w
     codes /= weight[None, :, None]
