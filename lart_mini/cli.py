@@ -80,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--domain", default="human", choices=["human", "quadruped", "hand"],
                     help="the kind of body: picks the built-in motions, the default checkpoint and the size range")
     tr.add_argument("--target", required=True, help="your mesh: OBJ, PLY, GLB/glTF, OFF or STL")
+    tr.add_argument("--up", default="auto", choices=["auto", "y", "z"],
+                    help="the meshes' up axis (the model works Y up, facing +Z); auto: Z if much taller along Z")
     tr.add_argument("--out", required=True, help="result.glb (animated), result.gif, or a folder for frame_*.obj")
     tr.add_argument("--checkpoint", default=None, help="default: the shipped lart_small")
     tr.add_argument("--fps", type=float, default=30.0)

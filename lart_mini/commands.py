@@ -157,7 +157,8 @@ def _read_driving(args):
         return dom.pose(template, shape, motion, frame_times(args.frames)).astype(np.float32), template.faces
     path = Path(args.driving)
     if path.is_dir():
-        return load_sequence(path)
+        sequence = load_sequence(path, args.up)
+        return sequence.vertices, sequence.faces
     if path.suffix.lower() == ".glb":
         from lart_mini.meshes.export import read_glb_frames
 
@@ -172,7 +173,7 @@ def transfer(args) -> int:
     from lart_mini.pipeline.checkpoint import load_model
     from lart_mini.meshes.export import export_glb, export_obj_sequence
     from lart_mini.pipeline.inference import pretrained_for, transfer
-    from lart_mini.meshes.meshio import load_mesh
+    from lart_mini.meshes.meshio import from_y_up, load_mesh
 
     if bool(args.driving) == bool(args.motion):
         raise InputError("give exactly one of --driving (your frames) or --motion (a built-in motion)")
@@ -182,7 +183,7 @@ def transfer(args) -> int:
     if out.exists() and not args.force and (out.is_file() or any(out.glob("frame_*.obj"))):
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     driving, _ = _read_driving(args)
-    target = load_mesh(args.target)
+    target = load_mesh(args.target, args.up)
     from data_gen import domain
 
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
@@ -194,8 +195,8 @@ def transfer(args) -> int:
         from lart_mini.meshes.export import export_gif
 
         export_gif(frames, target.faces, out, fps=args.fps, force=args.force)
-    else:
-        export_obj_sequence(frames, target.faces, out, force=args.force)
+    else:  # OBJ frames in the target file's own frame, so they line up with it in any tool
+        export_obj_sequence(from_y_up(frames, target.up), target.faces, out, force=args.force)
     print(f"wrote {out}: {len(frames)} frames of {target.vertices.shape[0]} vertices ({np.ptp(frames[..., 1]):.2f} units tall)")
     return 0
 

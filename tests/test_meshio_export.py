@@ -186,3 +186,47 @@ def test_cli_transfer_writes_a_glb_and_an_obj_sequence(body, tmp_path, capsys):
     assert cli(["transfer", "--motion", "wave", "--frames", "4", "--target", str(tmp_path / "me.obj"),
                 "--out", str(tmp_path / "me.glb")]) == 2
     assert "exists" in capsys.readouterr().err
+
+
+def test_a_z_up_mesh_is_detected_turned_y_up_and_said(body, tmp_path):
+    from lart_mini.meshes.meshio import detect_up, from_y_up, to_y_up
+
+    v, f = body                                   # the template: Y up, facing +Z
+    z_up = from_y_up(v, "z")                      # as Blender would hold it: Z up, facing -Y
+    assert np.ptp(z_up[:, 2]) == pytest.approx(np.ptp(v[:, 1])) and detect_up(z_up) == "z" and detect_up(v) == "y"
+    np.testing.assert_allclose(to_y_up(z_up, "z"), v, atol=1e-6)
+    path = tmp_path / "blender.obj"
+    trimesh.Trimesh(z_up, f, process=False).export(path)
+    with pytest.warns(MeshWarning, match="looks Z-up"):
+        mesh = load_mesh(path)
+    assert mesh.up == "z"
+    np.testing.assert_allclose(mesh.vertices, v, atol=1e-5)  # back in the model's frame, vertex order kept
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")            # said explicitly: no warning either way
+        assert np.allclose(load_mesh(path, up="z").vertices, v, atol=1e-5)
+        kept = load_mesh(path, up="y")
+    assert kept.up == "y" and np.allclose(kept.vertices, z_up, atol=1e-5)
+    with pytest.raises(InputError, match="up must be one of"):
+        load_mesh(path, up="x")
+
+
+def test_a_z_up_sequence_turns_every_frame_alike_and_the_cli_writes_obj_frames_back_z_up(body, tmp_path, capsys):
+    from lart_mini.meshes.meshio import from_y_up
+
+    v, f = body
+    frames = _frames(body, 3)
+    for i, frame in enumerate(frames):
+        trimesh.Trimesh(from_y_up(frame, "z"), f, process=False).export(tmp_path / f"frame_{i}.obj")
+    with pytest.warns(MeshWarning, match="looks Z-up"):
+        seq = load_sequence(tmp_path)
+    assert seq.up == "z" and np.allclose(seq.vertices, frames, atol=1e-5)
+    target = tmp_path / "me_z_up.obj"
+    trimesh.Trimesh(from_y_up(v, "z"), f, process=False).export(target)
+    assert cli(["transfer", "--motion", "wave", "--frames", "2", "--target", str(target),
+                "--out", str(tmp_path / "out")]) == 0
+    assert "looks Z-up" in capsys.readouterr().err  # the command says it in one line
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        written = load_sequence(tmp_path / "out", up="y").vertices  # as written, no turning
+    extent = np.ptp(written.reshape(-1, 3), axis=0)
+    assert extent[2] > 3 * extent[1]  # in the target file's own Z-up frame, like the file itself

@@ -4,8 +4,14 @@ Formats: OBJ, PLY, GLB / glTF, OFF, STL. Vertex order is kept as in the file (tr
 `process=False`), so results line up with the user's mesh; STL alone, which stores no
 shared vertices, has its coincident corners merged. What is done to a file is said:
 scenes are merged into one mesh (MeshWarning), vertices no face uses are dropped
-(MeshWarning), non-manifold edges are reported (MeshWarning); unreadable files, point
-clouds and empty meshes raise InputError naming the file.
+(MeshWarning), non-manifold edges are reported (MeshWarning), a mesh that looks Z-up is
+turned Y-up (MeshWarning); unreadable files, point clouds and empty meshes raise
+InputError naming the file.
+
+Conventions: the model works in **Y up, facing +Z** (glTF's and SMPL's frame; left is +X).
+Blender and many CAD tools use Z up, facing -Y; `up="z"` (or the "auto" detection) turns such
+a mesh into the model's frame by (x, y, z) -> (x, z, -y), a rotation of -90 degrees about X,
+which takes facing -Y to facing +Z. Units are handled later (`validate.scale_factor`).
 
 Dimensions: T frames, N vertices, F faces.
 """
@@ -22,13 +28,41 @@ from ..network.edges import unique_edges
 from .validate import InputError, MeshWarning, check_faces, check_points
 
 SUFFIXES = (".obj", ".ply", ".glb", ".gltf", ".off", ".stl")
+UP_AXES = ("auto", "y", "z")
+# "auto" calls a mesh Z-up when it is this much taller along Z than along Y: an upright body
+# is several times taller than it is deep, whichever way its arms point.
+Z_UP_RATIO = 1.5
 
 
 class Mesh(NamedTuple):
-    """vertices: float32 array (N, 3) or (T, N, 3); faces: int64 array (F, 3)."""
+    """vertices: float32 array (N, 3) or (T, N, 3), Y up; faces: int64 array (F, 3);
+    up: the file's own up axis, "y" or "z" (`from_y_up` turns results back into it)."""
 
     vertices: np.ndarray
     faces: np.ndarray
+    up: str = "y"
+
+
+def to_y_up(vertices: np.ndarray, up: str) -> np.ndarray:
+    """Vertices (..., 3) of a mesh whose up axis is `up` ("y" or "z"), in the model's Y-up frame."""
+    if up == "y":
+        return vertices
+    x, y, z = np.moveaxis(np.asarray(vertices), -1, 0)
+    return np.stack([x, z, -y], axis=-1)  # Z up, facing -Y  ->  Y up, facing +Z
+
+
+def from_y_up(vertices: np.ndarray, up: str) -> np.ndarray:
+    """The inverse of `to_y_up`: Y-up vertices (..., 3) back in a frame whose up axis is `up`."""
+    if up == "y":
+        return vertices
+    x, y, z = np.moveaxis(np.asarray(vertices), -1, 0)
+    return np.stack([x, -z, y], axis=-1)
+
+
+def detect_up(vertices: np.ndarray) -> str:
+    """ "z" if the mesh (N, 3) is more than Z_UP_RATIO times taller along Z than along Y, else "y"."""
+    extent = np.ptp(np.asarray(vertices).reshape(-1, 3), axis=0)
+    return "z" if extent[2] > Z_UP_RATIO * extent[1] else "y"
 
 
 def _triangle_meshes(loaded, path: Path) -> list:
@@ -39,14 +73,21 @@ def _triangle_meshes(loaded, path: Path) -> list:
     return [loaded] if isinstance(loaded, trimesh.Trimesh) else []
 
 
-def load_mesh(path: str | Path) -> Mesh:
-    """One triangle mesh from a file, vertices in the file's order and units.
+def load_mesh(path: str | Path, up: str = "auto") -> Mesh:
+    """One triangle mesh from a file, vertices in the file's order and units, turned Y up.
+
+    Args:
+        up: the file's up axis: "y" (kept as it is), "z" (turned Y up), or "auto": "z" when
+            the mesh is much taller along Z than along Y (`detect_up`), said with a MeshWarning.
 
     Raises:
-        InputError: missing or unreadable file, unknown format, no triangles, bad values.
+        InputError: missing or unreadable file, unknown format, no triangles, bad values,
+            an unknown `up`.
     """
     import trimesh
 
+    if up not in UP_AXES:
+        raise InputError(f"up must be one of {', '.join(UP_AXES)}, got {up!r}")
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
@@ -83,15 +124,25 @@ def load_mesh(path: str | Path) -> Mesh:
         warnings.warn(f"{path}: {int((counts > 2).sum())} non-manifold edges (shared by more than two "
                       "triangles); the model will run, but the edge loss and normals may be odd there",
                       MeshWarning, stacklevel=2)
-    return Mesh(vertices.astype(np.float32), faces)
+    if up == "auto":
+        up = detect_up(vertices)
+        if up == "z":
+            extent = np.ptp(vertices, axis=0)
+            warnings.warn(f"{path}: looks Z-up ({extent[2] / extent[1]:.1f} times taller along Z than along Y); "
+                          "turned to the model's Y-up frame, (x, y, z) -> (x, z, -y). Pass up='y' "
+                          "(--up y) to keep it as it is", MeshWarning, stacklevel=2)
+    return Mesh(to_y_up(vertices, up).astype(np.float32), faces, up)
 
 
 def _natural_key(path: Path):
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
 
 
-def load_sequence(folder: str | Path) -> Mesh:
+def load_sequence(folder: str | Path, up: str = "auto") -> Mesh:
     """A sequence from a folder of frame files (sorted by name, numbers numerically).
+
+    Args:
+        up: as `load_mesh`; "auto" decides on the first frame, and every frame is turned alike.
 
     Returns:
         Mesh with vertices (T, N, 3) and the first frame's faces.
@@ -105,10 +156,10 @@ def load_sequence(folder: str | Path) -> Mesh:
     files = sorted((p for p in folder.iterdir() if p.suffix.lower() in SUFFIXES), key=_natural_key)
     if not files:
         raise InputError(f"{folder}: no mesh files ({', '.join(SUFFIXES)})")
-    frames = [load_mesh(f) for f in files]
-    first = frames[0]
+    first = load_mesh(files[0], up)
+    frames = [first] + [load_mesh(f, first.up) for f in files[1:]]
     for f, m in zip(files, frames):
         if m.vertices.shape != first.vertices.shape:
             raise InputError(f"{f}: has {len(m.vertices)} vertices but {files[0].name} has "
                              f"{len(first.vertices)}; every frame must be the same mesh")
-    return Mesh(np.stack([m.vertices for m in frames]), first.faces)
+    return Mesh(np.stack([m.vertices for m in frames]), first.faces, first.up)
