@@ -73,6 +73,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="TrainConfig.decode_vertices settings to compare (0: every vertex)")
     bt.set_defaults(func=commands.bench_train)
 
+    bs = sub.add_parser("bench-speed", help="transfer ms per frame at 6,890-100,000 vertices vs an NPT-size peer")
+    bs.add_argument("--out", default="benchmarks/speed", help="where bench-speed.md / .json go")
+    bs.add_argument("--sizes", type=int, nargs="+", default=[6890, 28000, 100000], help="target vertex counts N2")
+    bs.add_argument("--frames", type=int, default=9, help="driving frames of the timed sequence")
+    bs.add_argument("--repeats", type=int, default=2, help="timed runs per size after a warm-up (the median)")
+    bs.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    bs.add_argument("--force", action="store_true", help="replace an existing bench-speed.json")
+    bs.set_defaults(func=commands.bench_speed)
+
     tr = sub.add_parser("transfer", help="move your own mesh with a driving sequence; write GLB, GIF or OBJs")
     tr.add_argument("--driving", default=None, help="a folder of frames (OBJ/PLY/GLB/OFF/STL) or an animated .glb")
     tr.add_argument("--motion", default=None, help="or a built-in motion family, e.g. walk, kick")

@@ -138,6 +138,20 @@ def bench_train(args) -> int:
     return 0
 
 
+def bench_speed(args) -> int:
+    import torch
+
+    from lart_mini.bench.transfer_speed import markdown, run
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    out = Path(args.out)
+    if (out / "bench-speed.json").exists() and not args.force:
+        raise FileExistsError(f"{out / 'bench-speed.json'} exists; pass --force to replace it")
+    print(markdown(run(out, frames=args.frames, repeats=args.repeats, sizes=tuple(args.sizes))))
+    return 0
+
+
 def _read_driving(args):
     """The driving sequence (T, N1, 3) and its faces: a file, a folder of frames, or a built-in motion."""
     import numpy as np

@@ -116,3 +116,21 @@ def test_cuda_training_runs(tmp_path):
     model, ckpt = train_model(LARTConfig(channels=16, encoder_widths=(8, 8), temporal_heads=2),
                               TrainConfig(steps=2, batch_size=2, device="cuda"), tmp_path / "run", progress=False)
     assert next(model.parameters()).is_cuda and ckpt.exists()
+
+
+def test_bench_speed_reports_ratios_measured_in_one_run(tmp_path):
+    import json
+
+    from lart_mini.bench.transfer_speed import npt_size_config, run
+    from lart_mini.network.model import LART
+
+    assert 5.5e6 < sum(p.numel() for p in LART(npt_size_config()).parameters()) < 6.5e6  # NPT's published widths
+    result = run(tmp_path, frames=1, repeats=1, sizes=(1_000,), reference=1_500)
+    assert [r["n2"] for r in result["lart"]] == [1_000, 1_500]  # the reference size is always timed
+    ref = result["lart"][1]
+    assert result["speedup_vs_peer"] == result["npt_size_peer"]["ms_per_frame"] / ref["ms_per_frame"]
+    assert ref["ms_per_1000_vs_reference"] == 1.0 and 0 < ref["gemm_share"] == ref["gflops"] / result["gemm_gflops"]
+    saved = json.loads((tmp_path / "bench-speed.json").read_text())
+    assert saved["machine"]["cpu"] and saved["machine"]["threads"] >= 1
+    assert f"x{result['speedup_vs_peer']:.1f} faster" in (tmp_path / "bench-speed.md").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bench-speed.json", "bench-speed.md"]  # inputs removed

@@ -1,0 +1,144 @@
+"""`lart-mini bench-speed`: transfer as the user gets it, against an NPT-size peer, in one run.
+
+Absolute times differ from machine to machine, so every figure that matters is a ratio
+measured in the same run: LART against a per-frame model of NPT's published sizes (encoder
+3-64-128-1024, decoder 1027 / 513 / 256, random weights: speed does not depend on them), the
+achieved GFLOP/s against the fp32 matrix-multiply rate measured beside it, and ms per frame
+per 1,000 target vertices at each size against the 6,890-vertex figure. Each size is timed
+in a fresh process, so its peak memory is its own (`speed.measure_sizes`).
+
+Targets beyond the detailed template's 28,000 vertices are points of the same surface: the
+detailed target subdivided once (112,000 vertices), of which a fixed random subset is taken.
+
+Glossary: T frames, N1 driving vertices, N2 target vertices.
+"""
+from __future__ import annotations
+
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from data_gen.atomic import atomic_open
+from data_gen.dataset import TripletConfig, make_triplet
+from lart_mini.network.config import LARTConfig
+from lart_mini.network.model import LART
+from lart_mini.pipeline.checkpoint import load_model, save_checkpoint
+from lart_mini.pipeline.inference import CHECKPOINTS, PRETRAINED
+from . import speed as sp
+from .flops import matmul_rate, model_flops
+from .report import memory_fit
+
+SIZES = (6_890, 28_000, 100_000)
+REFERENCE = 6_890  # the SMPL-sized target every ratio is taken against
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux /proc/cpuinfo), else what platform knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def npt_size_config() -> LARTConfig:
+    """A per-frame model of NPT's published widths (about 6 M parameters), for timing only."""
+    return LARTConfig.npt_baseline(channels=1024, encoder_widths=(64, 128), norm_weights="vertex")
+
+
+def speed_inputs(path: Path, frames: int) -> Path:
+    """An SMPL-sized driving sequence (frames, 6,890, 3) and 112,000 points of a detailed body, saved as npz."""
+    import trimesh
+
+    sample = make_triplet(TripletConfig(split="seen", frames=frames, driving_resolution="smpl",
+                                        target_resolution="detailed", shuffle=False, length=1), 0)
+    dense = trimesh.Trimesh(sample.target, sample.target_faces, process=False).subdivide()
+    np.savez(path, driving=sample.driving.astype(np.float32), target=np.asarray(dense.vertices, np.float32))
+    return path
+
+
+def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: int = REFERENCE) -> dict:
+    """Time LART (the shipped checkpoint) at every size and the NPT-size peer at `reference`; write bench-speed.json/.md.
+
+    Every ratio is taken against `reference` target vertices (6,890; smaller only to test quickly).
+    """
+    sizes = sorted(set(sizes) | {reference})
+    out.mkdir(parents=True, exist_ok=True)
+    inputs = speed_inputs(out / "speed_inputs.npz", frames)
+    peer_path = save_checkpoint(out / "npt_size_peer.pt", LART(npt_size_config()))
+    start = time.perf_counter()
+    lart = sp.measure_sizes(CHECKPOINTS / PRETRAINED, inputs, sizes, repeats)
+    peer = sp.measure_sizes(peer_path, inputs, [reference], repeats)[0]
+    gemm = matmul_rate()
+    model, _ = load_model(CHECKPOINTS / PRETRAINED)
+    data = np.load(inputs)
+    window = (torch.tensor(data["driving"][None, :3]), torch.tensor(sp.targets_of_size(data["target"], reference)[None]))
+    layers = sp.dominant_layers(model, *window)
+    ref = next(r for r in lart if r["n2"] == reference)
+    for r in lart:
+        r["gemm_share"] = r["gflops"] / gemm
+        r["ms_per_1000_vs_reference"] = (r["ms_per_frame"] / r["n2"]) / (ref["ms_per_frame"] / reference)
+    peer["params_millions"] = sum(p.numel() for p in LART(npt_size_config()).parameters()) / 1e6
+    peer["gflop_per_frame"] = model_flops(npt_size_config(), peer["n1"], reference, 1)["total"] / 1e9
+    result = {"machine": {"cpu": cpu_model(), "threads": torch.get_num_threads(), "torch": torch.__version__,
+                          "python": platform.python_version(), "device": "cpu"},
+              "frames": frames, "repeats": repeats, "reference": reference, "gemm_gflops": gemm, "lart": lart, "npt_size_peer": peer,
+              "speedup_vs_peer": peer["ms_per_frame"] / ref["ms_per_frame"], "dominant_layers": layers,
+              "memory_fit": memory_fit(lart) if len(lart) >= 4 else _linear_fit(lart),
+              "wall_s": time.perf_counter() - start}
+    with atomic_open(out / "bench-speed.json") as fh:
+        fh.write(json.dumps(result, indent=2).encode())
+    with atomic_open(out / "bench-speed.md") as fh:
+        fh.write(markdown(result).encode())
+    (out / "speed_inputs.npz").unlink()
+    peer_path.unlink()
+    return result
+
+
+def _linear_fit(rows: list[dict]) -> dict | None:
+    """Peak MiB = a + b N2 through the measured sizes, and the worst relative miss of the line."""
+    pts = [(r["n2"], r["peak_mib"]) for r in rows if r["peak_mib"] is not None]
+    if len(pts) < 2:
+        return None
+    n, mib = np.array(pts, dtype=float).T
+    b, a = np.polyfit(n, mib, 1)
+    return {"a": float(a), "b": float(b), "worst_miss": float(np.max(np.abs(a + b * n - mib) / mib))}
+
+
+def markdown(r: dict) -> str:
+    m = r["machine"]
+    lines = ["# lart-mini bench-speed", "",
+             f"Machine: {m['cpu']}, {m['threads']} threads, torch {m['torch']}, Python {m['python']}. "
+             f"`transfer` of {r['frames']} SMPL-sized driving frames (N1 = 6,890), median of {r['repeats']} "
+             f"runs after a warm-up, each size in a fresh process; fp32 GEMM rate measured in the same run: "
+             f"{r['gemm_gflops']:.0f} GFLOP/s.", "",
+             f"| N2 | ms per frame | ms per frame per 1,000 N2, vs {r['reference']:,} | peak memory (MiB) "
+             "| useful GFLOP per frame | achieved GFLOP/s | of GEMM rate |", "|---|---|---|---|---|---|---|"]
+    for row in r["lart"]:
+        lines.append(f"| {row['n2']:,} | {row['ms_per_frame']:.1f} | x{row['ms_per_1000_vs_reference']:.2f} "
+                     f"| {sp_fmt(row['peak_mib'])} | {row['gflop_per_frame']:.2f} | {row['gflops']:.0f} "
+                     f"| {row['gemm_share']:.0%} |")
+    p = r["npt_size_peer"]
+    lines += ["", f"NPT-size per-frame peer ({p['params_millions']:.1f} M parameters, encoder 3-64-128-1024, "
+              f"decoder 1027 / 513 / 256) at N2 = {r['reference']:,}: {p['ms_per_frame']:.1f} ms per frame, "
+              f"{p['gflop_per_frame']:.1f} GFLOP per frame; **LART is x{r['speedup_vs_peer']:.1f} faster** in this run."]
+    fit = r["memory_fit"]
+    if fit and "worst_miss" in fit:
+        lines.append(f"\nPeak memory (process peak RSS) against N2, a straight line: {fit['a']:.0f} MiB + "
+                     f"{fit['b'] * 1000:.1f} MiB per 1,000 vertices, within {fit['worst_miss']:.0%} at every size.")
+    d = r["dominant_layers"]
+    lines += ["", f"Where the time goes (torch.profiler, one 3-frame window at N2 = {r['reference']:,}): matrix multiplies "
+              f"{d['matmul_time_share']:.0%} of the operator time at {d['matmul_gflops']:.0f} GFLOP/s "
+              f"({d['matmul_gflops'] / r['gemm_gflops']:.0%} of the GEMM rate); largest operators: "
+              + ", ".join(f"{k} {v:.0%}" for k, v in d["ops"].items()) + "."]
+    return "\n".join(lines) + "\n"
+
+
+def sp_fmt(x) -> str:
+    return "-" if x is None else f"{x:.0f}"
