@@ -29,8 +29,8 @@ from lart_mini.network.model import LART
 from lart_mini.pipeline.checkpoint import load_model, save_checkpoint
 from lart_mini.pipeline.inference import CHECKPOINTS, PRETRAINED
 from . import speed as sp
-from .flops import matmul_rate, model_flops
-from .report import memory_fit
+from .flops import matmul_rate
+from .report import _fmt
 
 SIZES = (6_890, 28_000, 100_000)
 REFERENCE = 6_890  # the SMPL-sized target every ratio is taken against
@@ -71,7 +71,8 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
     sizes = sorted(set(sizes) | {reference})
     out.mkdir(parents=True, exist_ok=True)
     inputs = speed_inputs(out / "speed_inputs.npz", frames)
-    peer_path = save_checkpoint(out / "npt_size_peer.pt", LART(npt_size_config()))
+    peer_model = LART(npt_size_config())
+    peer_path = save_checkpoint(out / "npt_size_peer.pt", peer_model)
     start = time.perf_counter()
     lart = sp.measure_sizes(CHECKPOINTS / PRETRAINED, inputs, sizes, repeats)
     peer = sp.measure_sizes(peer_path, inputs, [reference], repeats)[0]
@@ -84,19 +85,18 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
     for r in lart:
         r["gemm_share"] = r["gflops"] / gemm
         r["ms_per_1000_vs_reference"] = (r["ms_per_frame"] / r["n2"]) / (ref["ms_per_frame"] / reference)
-    peer["params_millions"] = sum(p.numel() for p in LART(npt_size_config()).parameters()) / 1e6
-    peer["gflop_per_frame"] = model_flops(npt_size_config(), peer["n1"], reference, 1)["total"] / 1e9
+    peer["params_millions"] = sum(p.numel() for p in peer_model.parameters()) / 1e6
     result = {"machine": {"cpu": cpu_model(), "threads": torch.get_num_threads(), "torch": torch.__version__,
                           "python": platform.python_version(), "device": "cpu"},
               "frames": frames, "repeats": repeats, "reference": reference, "gemm_gflops": gemm, "lart": lart, "npt_size_peer": peer,
               "speedup_vs_peer": peer["ms_per_frame"] / ref["ms_per_frame"], "dominant_layers": layers,
-              "memory_fit": memory_fit(lart) if len(lart) >= 4 else _linear_fit(lart),
+              "memory_fit": _linear_fit(lart),
               "wall_s": time.perf_counter() - start}
     with atomic_open(out / "bench-speed.json") as fh:
         fh.write(json.dumps(result, indent=2).encode())
     with atomic_open(out / "bench-speed.md") as fh:
         fh.write(markdown(result).encode())
-    (out / "speed_inputs.npz").unlink()
+    inputs.unlink()
     peer_path.unlink()
     return result
 
@@ -122,14 +122,14 @@ def markdown(r: dict) -> str:
              "| useful GFLOP per frame | achieved GFLOP/s | of GEMM rate |", "|---|---|---|---|---|---|---|"]
     for row in r["lart"]:
         lines.append(f"| {row['n2']:,} | {row['ms_per_frame']:.1f} | x{row['ms_per_1000_vs_reference']:.2f} "
-                     f"| {sp_fmt(row['peak_mib'])} | {row['gflop_per_frame']:.2f} | {row['gflops']:.0f} "
+                     f"| {_fmt(row['peak_mib'], 0)} | {row['gflop_per_frame']:.2f} | {row['gflops']:.0f} "
                      f"| {row['gemm_share']:.0%} |")
     p = r["npt_size_peer"]
     lines += ["", f"NPT-size per-frame peer ({p['params_millions']:.1f} M parameters, encoder 3-64-128-1024, "
               f"decoder 1027 / 513 / 256) at N2 = {r['reference']:,}: {p['ms_per_frame']:.1f} ms per frame, "
               f"{p['gflop_per_frame']:.1f} GFLOP per frame; **LART is x{r['speedup_vs_peer']:.1f} faster** in this run."]
     fit = r["memory_fit"]
-    if fit and "worst_miss" in fit:
+    if fit:
         lines.append(f"\nPeak memory (process peak RSS) against N2, a straight line: {fit['a']:.0f} MiB + "
                      f"{fit['b'] * 1000:.1f} MiB per 1,000 vertices, within {fit['worst_miss']:.0%} at every size.")
     d = r["dominant_layers"]
@@ -139,6 +139,3 @@ def markdown(r: dict) -> str:
               + ", ".join(f"{k} {v:.0%}" for k, v in d["ops"].items()) + "."]
     return "\n".join(lines) + "\n"
 
-
-def sp_fmt(x) -> str:
-    return "-" if x is None else f"{x:.0f}"

@@ -112,13 +112,27 @@ class CrossAttention(nn.Module):
         Returns:
             FloatTensor of shape (B, T, K, C), K = min(N1, max_keys).
         """
-        B, T, N1, C = driving_features.shape
-        if N1 <= self.max_keys:
+        idx = self.key_indices(driving)  # (B, T, K) or None
+        if idx is None:
             return driving_features
-        # One subsample per frame, so a frame's result does not depend on its window.
-        idx = farthest_point_indices(driving.reshape(B * T, N1, 3), self.max_keys)  # (B*T, K)
-        idx = idx.view(B, T, self.max_keys, 1).expand(-1, -1, -1, C)  # (B, T, K, C)
-        return driving_features.gather(2, idx)  # (B, T, K, C)
+        C = driving_features.shape[-1]
+        return driving_features.gather(2, idx[..., None].expand(-1, -1, -1, C))  # (B, T, K, C)
+
+    def key_indices(self, driving: torch.Tensor) -> torch.Tensor | None:
+        """Which driving vertices become keys: None for all of them (N1 <= max_keys), else the
+        farthest-point subsample, one per frame so a frame's result does not depend on its window.
+
+        Args:
+            driving: FloatTensor of shape (..., N1, 3), metres.
+
+        Returns:
+            None, or LongTensor of shape (..., max_keys), indices into N1.
+        """
+        *lead, N1, _ = driving.shape
+        if N1 <= self.max_keys:
+            return None
+        idx = farthest_point_indices(driving.reshape(-1, N1, 3), self.max_keys)  # (M, K)
+        return idx.view(*lead, self.max_keys)
 
     def forward(self, target_features: torch.Tensor, driving_features: torch.Tensor,
                 driving: torch.Tensor, pose: torch.Tensor) -> torch.Tensor:

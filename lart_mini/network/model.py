@@ -22,7 +22,7 @@ import torch
 from torch import nn
 
 from lart_mini.meshes.validate import InputError
-from .attention import CrossAttention, farthest_point_indices
+from .attention import CrossAttention
 from .cache import EncodedFrames, PreparedTarget
 from .config import LARTConfig
 from .decoder import SPAdaINDecoder
@@ -231,12 +231,7 @@ class LART(nn.Module):
         Returns:
             FloatTensor of shape (B, N2, N1); rows sum to 1.
         """
-        if self.attention is None:
-            raise InputError("correspondence needs config.use_attention=True")
-        if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
-            raise InputError(f"driving_frame must have shape (B, N1, 3), "
-                             f"got {_shape_str(driving_frame)}")
-        self.check_inputs(driving_frame[:, None], target, 0)
+        self._check_frame("correspondence", driving_frame, target)
         return self.attention.weights(self.encoder(target, self.surface_weights(target)),
                                       self.encoder(driving_frame, self.surface_weights(driving_frame)))
 
@@ -256,16 +251,19 @@ class LART(nn.Module):
             LongTensor of shape (B, K), the driving vertex behind each key;
             K = min(N1, max_keys).
         """
-        if self.attention is None:
-            raise InputError("key_correspondence needs config.use_attention=True")
-        if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
-            raise InputError(f"driving_frame must have shape (B, N1, 3), got {_shape_str(driving_frame)}")
-        self.check_inputs(driving_frame[:, None], target, 0)
+        self._check_frame("key_correspondence", driving_frame, target)
         B, N1, _ = driving_frame.shape
-        if N1 > self.attention.max_keys:
-            keys = farthest_point_indices(driving_frame, self.attention.max_keys)  # (B, K)
-        else:
+        keys = self.attention.key_indices(driving_frame)  # (B, K), or None for every vertex
+        if keys is None:
             keys = torch.arange(N1, device=driving_frame.device).expand(B, N1)
         features = self.encoder(driving_frame, self.surface_weights(driving_frame))  # (B, N1, C)
         chosen = features.gather(1, keys[..., None].expand(-1, -1, features.shape[-1]))  # (B, K, C)
         return self.attention.weights(self.encoder(target, self.surface_weights(target)), chosen), keys
+
+    def _check_frame(self, method: str, driving_frame: torch.Tensor, target: torch.Tensor) -> None:
+        """The correspondence methods' inputs: a model with attention, one (B, N1, 3) frame, a target."""
+        if self.attention is None:
+            raise InputError(f"{method} needs config.use_attention=True")
+        if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
+            raise InputError(f"driving_frame must have shape (B, N1, 3), got {_shape_str(driving_frame)}")
+        self.check_inputs(driving_frame[:, None], target, 0)
