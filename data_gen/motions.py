@@ -11,9 +11,8 @@ Dimensions: T frames, J joints.
 """
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Callable, ClassVar
 
 import numpy as np
 
@@ -23,6 +22,36 @@ FPS = 30.0
 #: Parameter ranges of a sampled motion: amplitude factor, frequency factor (x the family's typical frequency).
 AMPLITUDE = (0.6, 1.0)
 FREQUENCY = (0.8, 1.2)
+
+
+@dataclass(frozen=True)
+class Family:
+    """A named motion family: its trajectory function and its typical frequency.
+
+    Called as the function, with the typical parameters (amp 1, `freq`, phase 0, side +1)
+    where none are given.
+
+    Attributes:
+        fn: t (T,) s, amp (x), freq (Hz), phase (rad), side (+1 left / -1 right) ->
+            ({"joint.dof": (T,) radians}, root translation (T, 3) m).
+        freq: the typical frequency, Hz (`sample_motion` draws 0.8-1.2 x this).
+    """
+
+    fn: Callable
+    freq: float
+
+    @property
+    def name(self) -> str:
+        return self.fn.__name__
+
+    def __call__(self, t: np.ndarray, amp: float = 1.0, freq: float | None = None,
+                 phase: float = 0.0, side: int = 1):
+        return self.fn(t, amp=amp, freq=self.freq if freq is None else freq, phase=phase, side=side)
+
+
+def family(freq: float) -> Callable[[Callable], Family]:
+    """Decorator: a body's trajectory function becomes a `Family` with typical frequency `freq` (Hz)."""
+    return lambda fn: Family(fn, float(freq))
 
 
 @dataclass(frozen=True)
@@ -38,8 +67,8 @@ class Motion:
 
     family: str
     params: dict = field(default_factory=dict)
-    #: Family name -> function t (T,) s, **params -> ({"joint.dof": (T,) radians}, root (T, 3) m).
-    library: ClassVar[dict] = {}
+    #: Family name -> `Family`.
+    library: ClassVar[dict[str, Family]] = {}
     #: "joint.dof" -> (axis, (low, high) radians): what an exploring motion (data_gen.explore) moves.
     dof_table: ClassVar[dict] = {}
 
@@ -50,8 +79,8 @@ class Motion:
 
     @classmethod
     def typical_freq(cls, family: str) -> float:
-        """The family's typical frequency, Hz: the `freq` default of its function, read by name."""
-        return float(inspect.signature(cls.library[family]).parameters["freq"].default)
+        """The family's typical frequency, Hz (its `Family.freq`)."""
+        return cls.library[family].freq
 
     @classmethod
     def typical(cls, family: str, **params) -> "Motion":

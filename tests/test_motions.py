@@ -93,3 +93,23 @@ def test_knee_flexion_moves_the_foot_back_and_hip_flexion_moves_it_forward():
     rest = ankle({})
     assert ankle({"left_knee.flex": np.array([1.0])})[2] < rest[2] - 0.1
     assert ankle({"left_hip.flex": np.array([1.0])})[2] > rest[2] + 0.1
+
+
+@pytest.mark.parametrize("name", ["human", "hand", "quadruped"])
+def test_families_are_a_typed_registry_of_function_and_frequency(name):
+    from data_gen import domain
+    from data_gen.motions import Family
+
+    dom = domain(name)
+    t = np.linspace(0.0, 2.0, 7)
+    for key, fam in dom.motion.library.items():
+        assert isinstance(fam, Family) and fam.name == key
+        # called bare, a family moves at its typical parameters; a given freq overrides it
+        bare, typical = fam(t), fam.fn(t, amp=1.0, freq=fam.freq, phase=0.0, side=1)
+        assert bare[0].keys() == typical[0].keys()
+        for dof in bare[0]:
+            np.testing.assert_array_equal(bare[0][dof], typical[0][dof])
+        np.testing.assert_array_equal(bare[1], typical[1])
+        faster = fam(t, freq=2.0 * fam.freq)[0]
+        assert any(not np.array_equal(np.broadcast_to(faster[d], t.shape), np.broadcast_to(bare[0][d], t.shape))
+                   for d in bare[0])

@@ -84,14 +84,16 @@ def _tuck(d, c):
     return _thumb(d, c, 0.55, 0.45, 0.1, 0.9, 0.65)
 
 
-def fist(t, amp=1.0, freq=0.5, phase=0.0, side=1):
+@generic.family(freq=0.5)
+def fist(t, amp, freq, phase, side):
     d = _tuck({}, amp * raised_cosine(t, freq, phase))
     for i, f in enumerate(("pinky", "ring", "middle", "index")):  # the pinky leads, a little
         _curl(d, f, amp * raised_cosine(t - 0.06 * i, freq, phase), 1.45, 1.7, 1.0)
     return d, np.zeros((len(t), 3))
 
 
-def point(t, amp=1.0, freq=0.4, phase=0.0, side=1):
+@generic.family(freq=0.4)
+def point(t, amp, freq, phase, side):
     c = amp * raised_cosine(t, freq, phase)
     d = _tuck({"index_mcp.flex": 0.1 * c, "index_pip.flex": 0.05 * c, "wrist.flex": 0.2 * c,
                "wrist.deviate": 0.1 * side * c}, c)
@@ -100,7 +102,8 @@ def point(t, amp=1.0, freq=0.4, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def grasp(t, amp=1.0, freq=0.4, phase=0.0, side=1):
+@generic.family(freq=0.4)
+def grasp(t, amp, freq, phase, side):
     """A cylindrical power grasp (a ~4 cm bar), the thumb opposed around it."""
     c = amp * raised_cosine(t, freq, phase)
     d = _thumb({"wrist.flex": -0.2 * c, "wrist.deviate": 0.15 * c}, c, 0.7, 0.5, 0.45, 0.1, 0.6)
@@ -109,7 +112,8 @@ def grasp(t, amp=1.0, freq=0.4, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def spread(t, amp=1.0, freq=0.5, phase=0.0, side=1):
+@generic.family(freq=0.5)
+def spread(t, amp, freq, phase, side):
     c = amp * raised_cosine(t, freq, phase)  # 0: fingers together .. 1: splayed, and a little extended
     d = {"index_mcp.abduct": -0.17 + 0.5 * c, "middle_mcp.abduct": -0.02 + 0.06 * c,
          "ring_mcp.abduct": -0.15 + 0.42 * c, "pinky_mcp.abduct": -0.3 + 0.7 * c, "thumb_cmc.flex": 0.15 - 0.55 * c}
@@ -117,7 +121,8 @@ def spread(t, amp=1.0, freq=0.5, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def wave(t, amp=1.0, freq=1.2, phase=0.0, side=1):
+@generic.family(freq=1.2)
+def wave(t, amp, freq, phase, side):
     """Waving goodbye: the wrist swings side to side, the open fingers lag a little."""
     w = 2 * np.pi * freq * t + phase
     d = {"wrist.deviate": 0.12 + 0.4 * amp * side * np.sin(w), "wrist.flex": 0.15 * amp * np.sin(w + 0.6)}
@@ -126,7 +131,8 @@ def wave(t, amp=1.0, freq=1.2, phase=0.0, side=1):
     return d, np.stack([0.015 * amp * side * np.sin(w), 0 * t, 0 * t], axis=1)
 
 
-def count(t, amp=1.0, freq=0.25, phase=0.0, side=1):
+@generic.family(freq=0.25)
+def count(t, amp, freq, phase, side):
     """From a fist the digits rise one after another (index first; thumb first for side = -1), then close."""
     u = np.mod(freq * t + phase / (2 * np.pi), 1.0)
     order = ("index", "middle", "ring", "pinky")
@@ -142,7 +148,8 @@ def count(t, amp=1.0, freq=0.25, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def pinch(t, amp=1.0, freq=0.5, phase=0.0, side=1):
+@generic.family(freq=0.5)
+def pinch(t, amp, freq, phase, side):
     """The thumb and index tips meet, the other fingers follow loosely."""
     c = amp * raised_cosine(t, freq, phase)
     d = _curl(_thumb({}, c, 0.55, 0.35, 0.3, 0.05, 0.7), "index", c, 0.75, 0.9, 0.5)
@@ -151,7 +158,8 @@ def pinch(t, amp=1.0, freq=0.5, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def tap(t, amp=1.0, freq=0.8, phase=0.0, side=1):
+@generic.family(freq=0.8)
+def tap(t, amp, freq, phase, side):
     """Fingers tapping on a table in turn, pinky to index (index to pinky for side = -1)."""
     d = {"wrist.flex": 0.25 + 0 * t}
     for i, f in enumerate(("pinky", "ring", "middle", "index")[::1 if side > 0 else -1]):
@@ -160,7 +168,7 @@ def tap(t, amp=1.0, freq=0.8, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-FAMILIES = {f.__name__: f for f in (fist, point, grasp, spread, wave, count, pinch, tap)}
+FAMILIES = {f.name: f for f in (fist, point, grasp, spread, wave, count, pinch, tap)}
 #: Families used for training (and tested on held-out parameter seeds); the unseen are test only.
 SEEN_FAMILIES = ("fist", "point", "spread", "wave", "pinch", "tap")
 UNSEEN_FAMILIES = ("count", "grasp")

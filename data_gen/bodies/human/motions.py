@@ -99,18 +99,21 @@ def _gait(t, amp, freq, phase, stride, knee, arm, bob, lean):
     return d, root
 
 
-def walk(t, amp=1.0, freq=0.9, phase=0.0, side=1):
+@generic.family(freq=0.9)
+def walk(t, amp, freq, phase, side):
     return _gait(t, amp, freq, phase, stride=0.45, knee=0.7, arm=0.35, bob=0.03, lean=0.05)
 
 
-def run(t, amp=1.0, freq=1.35, phase=0.0, side=1):
+@generic.family(freq=1.35)
+def run(t, amp, freq, phase, side):
     d, root = _gait(t, amp, freq, phase, stride=0.58, knee=1.5, arm=0.6, bob=0.07, lean=0.2)
     d["left_elbow.flex"] = d["left_elbow.flex"] * 0 + 1.4
     d["right_elbow.flex"] = d["right_elbow.flex"] * 0 + 1.4
     return d, root
 
 
-def jumping_jacks(t, amp=1.0, freq=0.8, phase=0.0, side=1):
+@generic.family(freq=0.8)
+def jumping_jacks(t, amp, freq, phase, side):
     c = raised_cosine(t, freq, phase)   # 0 closed .. 1 open
     d = {
         "left_shoulder.abduct": -0.55 + 2.45 * amp * c,
@@ -123,7 +126,8 @@ def jumping_jacks(t, amp=1.0, freq=0.8, phase=0.0, side=1):
     return d, np.stack([0 * t, 0.08 * amp * np.sin(np.pi * c), 0 * t], axis=1)
 
 
-def squat(t, amp=1.0, freq=0.4, phase=0.0, side=1):
+@generic.family(freq=0.4)
+def squat(t, amp, freq, phase, side):
     c = raised_cosine(t, freq, phase)   # 0 standing .. 1 down
     d = {
         "left_hip.flex": 1.5 * amp * c, "right_hip.flex": 1.5 * amp * c,
@@ -136,7 +140,8 @@ def squat(t, amp=1.0, freq=0.4, phase=0.0, side=1):
     return d, np.stack([0 * t, -0.35 * amp * c, 0 * t], axis=1)
 
 
-def wave(t, amp=1.0, freq=1.3, phase=0.0, side=1):
+@generic.family(freq=1.3)
+def wave(t, amp, freq, phase, side):
     me, other = _lr(side)
     w = 2 * np.pi * freq * t + phase
     d = {
@@ -149,7 +154,8 @@ def wave(t, amp=1.0, freq=1.3, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def punch(t, amp=1.0, freq=0.7, phase=0.0, side=1):
+@generic.family(freq=0.7)
+def punch(t, amp, freq, phase, side):
     w = 2 * np.pi * freq * t + phase
     # each arm extends in turn (a squared half-sine keeps the motion smooth)
     left = np.clip(np.sin(w), 0, 1) ** 2
@@ -164,7 +170,8 @@ def punch(t, amp=1.0, freq=0.7, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def arm_circles(t, amp=1.0, freq=0.8, phase=0.0, side=1):
+@generic.family(freq=0.8)
+def arm_circles(t, amp, freq, phase, side):
     w = 2 * np.pi * freq * t + phase
     d = {}
     for p in ("left_", "right_"):
@@ -174,7 +181,8 @@ def arm_circles(t, amp=1.0, freq=0.8, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def twist(t, amp=1.0, freq=0.5, phase=0.0, side=1):
+@generic.family(freq=0.5)
+def twist(t, amp, freq, phase, side):
     s = np.sin(2 * np.pi * freq * t + phase)
     d = {
         "spine1.twist": 0.3 * amp * s, "spine2.twist": 0.3 * amp * s, "spine3.twist": 0.25 * amp * s,
@@ -185,7 +193,8 @@ def twist(t, amp=1.0, freq=0.5, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def side_bend(t, amp=1.0, freq=0.35, phase=0.0, side=1):
+@generic.family(freq=0.35)
+def side_bend(t, amp, freq, phase, side):
     s = np.sin(2 * np.pi * freq * t + phase)
     me, other = _lr(side)
     d = {f"spine{i}.side": 0.28 * amp * s for i in (1, 2, 3)}
@@ -196,7 +205,8 @@ def side_bend(t, amp=1.0, freq=0.35, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def lunge(t, amp=1.0, freq=0.35, phase=0.0, side=1):
+@generic.family(freq=0.35)
+def lunge(t, amp, freq, phase, side):
     me, other = _lr(side)
     c = raised_cosine(t, freq, phase)
     d = {
@@ -209,7 +219,8 @@ def lunge(t, amp=1.0, freq=0.35, phase=0.0, side=1):
     return d, np.stack([0 * t, -0.25 * amp * c, 0 * t], axis=1)
 
 
-def kick(t, amp=1.0, freq=0.6, phase=0.0, side=1):
+@generic.family(freq=0.6)
+def kick(t, amp, freq, phase, side):
     me, other = _lr(side)
     w = 2 * np.pi * freq * t + phase
     e = np.clip(np.sin(w), 0, 1) ** 1.5
@@ -225,7 +236,8 @@ def kick(t, amp=1.0, freq=0.6, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def bow(t, amp=1.0, freq=0.3, phase=0.0, side=1):
+@generic.family(freq=0.3)
+def bow(t, amp, freq, phase, side):
     c = raised_cosine(t, freq, phase)
     d = {
         "pelvis.flex": 0.8 * amp * c, "spine1.flex": 0.25 * amp * c, "spine2.flex": 0.2 * amp * c,
@@ -238,7 +250,8 @@ def bow(t, amp=1.0, freq=0.3, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def jump(t, amp=1.0, freq=0.7, phase=0.0, side=1):
+@generic.family(freq=0.7)
+def jump(t, amp, freq, phase, side):
     w = 2 * np.pi * freq * t + phase
     crouch = (0.5 - 0.5 * np.cos(w)) ** 2          # load, then extend
     air = np.clip(np.sin(w - 2.0), 0, 1) ** 2       # airborne part of the cycle
@@ -253,8 +266,8 @@ def jump(t, amp=1.0, freq=0.7, phase=0.0, side=1):
     return d, np.stack([0 * t, -0.25 * amp * crouch + 0.3 * amp * air, 0 * t], axis=1)
 
 
-#: Family name -> function.
-FAMILIES = {f.__name__: f for f in (
+#: Family name -> `Family` (function and typical frequency).
+FAMILIES = {f.name: f for f in (
     walk, run, jumping_jacks, squat, wave, punch, arm_circles, twist, side_bend, lunge,
     kick, bow, jump,
 )}

@@ -78,7 +78,8 @@ def _gait(t, freq, phase, side, lags, swing, lift):
     return d
 
 
-def walk(t, amp=1.0, freq=0.9, phase=0.0, side=1):
+@generic.family(freq=0.9)
+def walk(t, amp, freq, phase, side):
     # 4-beat lateral sequence: left hind, left fore, right hind, right fore
     d = _gait(t, freq, phase, side, {"LH": 0.0, "LF": 0.25, "RH": 0.5, "RF": 0.75}, 0.3 * amp, 0.6 * amp)
     w = 2 * np.pi * freq * t + phase
@@ -86,7 +87,8 @@ def walk(t, amp=1.0, freq=0.9, phase=0.0, side=1):
     return d, np.stack([0 * t, 0.014 * MEAN_WITHERS * amp * np.cos(2 * w), 0 * t], axis=1)
 
 
-def trot(t, amp=1.0, freq=1.5, phase=0.0, side=1):
+@generic.family(freq=1.5)
+def trot(t, amp, freq, phase, side):
     # diagonal pairs in unison: left fore with right hind, then right fore with left hind
     d = _gait(t, freq, phase, side, {"LF": 0.0, "RH": 0.0, "RF": 0.5, "LH": 0.5}, 0.38 * amp, 0.9 * amp)
     w = 2 * np.pi * freq * t + phase
@@ -95,7 +97,8 @@ def trot(t, amp=1.0, freq=1.5, phase=0.0, side=1):
     return d, np.stack([0 * t, 0.03 * MEAN_WITHERS * amp * np.cos(2 * w), 0 * t], axis=1)
 
 
-def gallop(t, amp=1.0, freq=1.6, phase=0.0, side=1):
+@generic.family(freq=1.6)
+def gallop(t, amp, freq, phase, side):
     # transverse gallop, left lead: right hind, left hind, right fore, left fore, suspension
     d = _gait(t, freq, phase, side, {"RH": 0.0, "LH": 0.1, "RF": 0.38, "LF": 0.48}, 0.5 * amp, 0.85 * amp)
     gather = np.sin(2 * np.pi * (freq * t - 0.05) + phase)  # hind legs forward: the back rounds
@@ -106,7 +109,8 @@ def gallop(t, amp=1.0, freq=1.6, phase=0.0, side=1):
     return d, np.stack([0 * t, MEAN_WITHERS * amp * (0.01 + 0.03 * gather), 0 * t], axis=1)
 
 
-def sit(t, amp=1.0, freq=0.25, phase=0.0, side=1):
+@generic.family(freq=0.25)
+def sit(t, amp, freq, phase, side):
     c = raised_cosine(t, freq, phase)
     c = c * c * (3 - 2 * c)  # linger sitting and standing
     pitch = 0.55 * amp * c  # the body tips nose-up about the pelvis
@@ -120,7 +124,8 @@ def sit(t, amp=1.0, freq=0.25, phase=0.0, side=1):
     return d, np.stack([0 * t, -0.34 * MEAN_WITHERS * amp * c, 0 * t], axis=1)
 
 
-def head_turn(t, amp=1.0, freq=0.35, phase=0.0, side=1):
+@generic.family(freq=0.35)
+def head_turn(t, amp, freq, phase, side):
     w = 2 * np.pi * freq * t + phase
     turn = amp * side * np.sin(w)
     d = {"neck1.turn": 0.45 * turn, "neck2.turn": 0.45 * turn, "head.turn": 0.5 * turn,
@@ -128,7 +133,8 @@ def head_turn(t, amp=1.0, freq=0.35, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-def tail_wag(t, amp=1.0, freq=1.6, phase=0.0, side=1):
+@generic.family(freq=1.6)
+def tail_wag(t, amp, freq, phase, side):
     w = 2 * np.pi * freq * t + phase
     # a wave running down the tail, raised happily; the rump sways against it
     d = {f"tail{i}.wag": (0.3 + 0.08 * i) * amp * side * np.sin(w - 0.6 * (i - 1)) for i in (1, 2, 3)}
@@ -137,7 +143,7 @@ def tail_wag(t, amp=1.0, freq=1.6, phase=0.0, side=1):
     return d, np.zeros((len(t), 3))
 
 
-FAMILIES = {f.__name__: f for f in (walk, trot, gallop, sit, head_turn, tail_wag)}
+FAMILIES = {f.name: f for f in (walk, trot, gallop, sit, head_turn, tail_wag)}
 SEEN_FAMILIES = ("walk", "trot", "sit", "tail_wag")
 #: Never seen in training: a new gait and a new kind of movement.
 UNSEEN_FAMILIES = ("gallop", "head_turn")
