@@ -1,8 +1,9 @@
-"""Set up lart_mini in ./.venv and open the tutorial or run the tests (standard library only).
+"""Set up lart_mini in ./.venv; open the tutorial, run the tests or build the site (standard library only).
 
     python3 bootstrap.py tutorial   # install, then JupyterLab on notebooks/ (or the demo);
                                     # further arguments go to JupyterLab (--no-browser, --port N)
     python3 bootstrap.py test       # install, then the whole test suite
+    python3 bootstrap.py docs       # install, then the documentation site (docs/_build/html)
 
 Installs the CPU build of torch by default; LART_TORCH=cuda takes PyPI's default build
 instead (CUDA on Linux). Re-running skips the install while pyproject.toml is unchanged.
@@ -23,6 +24,7 @@ BIN = VENV / ("Scripts" if os.name == "nt" else "bin")
 PY = BIN / ("python.exe" if os.name == "nt" else "python")
 TORCH = "torch==2.13.0"  # keep in step with pyproject.toml
 CPU_INDEX = "https://download.pytorch.org/whl/cpu"
+SITE = ROOT / "docs" / "_build" / "html"
 
 
 def run(*cmd, **kw) -> int:
@@ -86,13 +88,30 @@ def test() -> int:
     return rc
 
 
+def docs_command(out: Path = SITE, python: Path = PY, source: Path = ROOT) -> list:
+    """The command `docs` runs: Sphinx over the repository (conf.py in docs/), warnings as errors."""
+    # -E: autodoc does not notice a changed docstring, so a reused environment could keep
+    # an API page stale; a fresh read of everything costs seconds.
+    return [python, "-m", "sphinx", "-W", "-E", "-b", "html", "-c", source / "docs", source, out]
+
+
+def docs() -> int:
+    rc = run(*docs_command())
+    if rc == 0:
+        print(f"bootstrap: the site is built; open {(SITE / 'index.html').as_uri()} in a browser")
+    return rc
+
+
+COMMANDS = {"tutorial": tutorial, "test": test, "docs": docs}
+
+
 def main(argv: list[str]) -> int:
     # `tutorial` passes any further arguments to JupyterLab (e.g. --no-browser --port 8899)
-    if not argv or argv[0] not in ("tutorial", "test") or (argv[0] == "test" and len(argv) > 1):
+    if not argv or argv[0] not in COMMANDS or (argv[0] != "tutorial" and len(argv) > 1):
         print(__doc__)
         return 2
     install()
-    return tutorial(argv[1:]) if argv[0] == "tutorial" else test()
+    return tutorial(argv[1:]) if argv[0] == "tutorial" else COMMANDS[argv[0]]()
 
 
 if __name__ == "__main__":

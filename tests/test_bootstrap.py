@@ -29,6 +29,21 @@ def test_tutorial_command_adds_allow_root_only_for_root(monkeypatch):
     assert "--allow-root" not in bootstrap.tutorial_command(["--no-browser"])
 
 
+def test_every_command_is_in_the_usage_and_only_tutorial_takes_arguments():
+    for name in bootstrap.COMMANDS:
+        assert f"python3 bootstrap.py {name}" in bootstrap.__doc__
+    # checked before anything is installed: a wrong command line costs nothing
+    assert bootstrap.main(["docs", "--port", "1"]) == 2
+    assert bootstrap.main(["test", "tests/test_model.py"]) == 2
+
+
+def test_docs_builds_into_the_ignored_folder_with_warnings_as_errors():
+    cmd = [str(c) for c in bootstrap.docs_command()]
+    assert "-W" in cmd and cmd[cmd.index("-c") + 1] == str(bootstrap.ROOT / "docs")
+    assert cmd[-2:] == [str(bootstrap.ROOT), str(bootstrap.SITE)]  # the repository is the source root
+    assert "/docs/_build/" in (bootstrap.ROOT / ".gitignore").read_text().splitlines()
+
+
 @pytest.mark.skipif(not (bootstrap.BIN / "jupyter").exists(), reason="needs the bootstrap's .venv")
 def test_tutorial_serves_the_notebooks_and_stops_cleanly(tmp_path):
     port, token = _free_port(), "lart-mini-test"

@@ -1,4 +1,4 @@
-"""The README's promises: its Python example runs, its two commands are the ones bootstrap.py serves."""
+"""The README's promises: its Python example runs, its commands are the ones bootstrap.py serves."""
 import re
 from pathlib import Path
 
@@ -14,7 +14,7 @@ def test_python_example_runs(capsys):
     assert "x 1e-4" in capsys.readouterr().out
 
 
-def test_the_two_commands():
+def test_the_commands():
     commands = re.findall(r"^python3 bootstrap\.py (\w+)", README, flags=re.M)
-    assert commands == ["tutorial", "test"]
+    assert commands == ["tutorial", "test", "docs"] == list(bootstrap.COMMANDS)
     assert bootstrap.main(["nonsense"]) == 2  # anything else prints the usage, installs nothing

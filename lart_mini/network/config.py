@@ -23,6 +23,10 @@ NORM_WEIGHTS = ("density", "vertex")
 class LARTConfig:
     """Sizes, variant flags and loss weights of :class:`lart_mini.LART`.
 
+    Each variant flag is an ablation of the paper or a choice where it is silent. The paper
+    gives no cost bounds; ours keep time and memory linear in N1 and N2. Loss weights are
+    relative to the reconstruction loss (weight 1).
+
     Sizes:
         channels: C, width of the encoder output, the pose code and the latent Z
             (1024 in NPT and LART; 256 here so a CPU trains it in minutes).
@@ -36,7 +40,7 @@ class LARTConfig:
             exceed it.
         dropout: dropout inside the temporal Transformer (0 keeps train and eval equal).
 
-    Variant flags (each is an ablation of the paper or a choice where it is silent):
+    Variant flags:
         use_attention: cross-attention correspondence (paper eq. 1-2). Off: Z is the
             expanded pose code alone, as in NPT's max-pooling model.
         use_temporal: Transformer over the frames' pose codes (our choice; the paper
@@ -49,7 +53,7 @@ class LARTConfig:
             it was meshed; "vertex" is NPT's plain vertex average (checkpoints written
             before this flag existed load with it).
 
-    Cost bounds (the paper gives none; ours keep time and memory linear in N1 and N2):
+    Cost bounds:
         attention_chunk: queries processed at once, so at most
             B * T * attention_chunk * min(N1, max_keys) attention weights exist at a time.
         max_keys: if N1 > max_keys the keys and values come from max_keys driving
@@ -64,7 +68,7 @@ class LARTConfig:
             Fine-tuning the shipped model for 150 steps, "centred" gave 24.44 x 1e-4 on 48
             seen samples against 27.62 for "raw" (same data and steps).
 
-    Loss weights (relative to the reconstruction loss, weight 1):
+    Loss weights:
         edge_weight: NPT / 3D-CoreNet use 5e-4.
         laplacian_weight: the Laplacian-coordinate loss against ground truth (our addition:
             it keeps the surface smooth where PMD does not look; `losses.laplacian_loss`).

@@ -38,7 +38,7 @@ def reconstruction_loss(pred: torch.Tensor, gt: torch.Tensor) -> torch.Tensor:
 def edge_loss(pred: torch.Tensor, target: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
     """Edge-length ratio loss (NPT, from 3D-CODED): keep the target's edge lengths.
 
-    For every face, sum over its 3 edges |len_pred / len_target - 1|, then average over
+    For every face, sum over its 3 edges ``|len_pred / len_target - 1|``, then average over
     faces (and batch and frames). Scale-free, so it penalises stretching, not size.
 
     Args:
