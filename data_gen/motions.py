@@ -68,8 +68,12 @@ class Motion:
     family: str
     params: dict = field(default_factory=dict)
     #: Family name -> `Family`.
+    #:
+    #: :meta hide-value:
     library: ClassVar[dict[str, Family]] = {}
     #: "joint.dof" -> (axis, (low, high) radians): what an exploring motion (data_gen.explore) moves.
+    #:
+    #: :meta hide-value:
     dof_table: ClassVar[dict] = {}
 
     @staticmethod
