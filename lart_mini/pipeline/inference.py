@@ -107,8 +107,9 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
     d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
-    device = next(model.parameters()).device
-    driving, target = centre(driving * d_scale).to(device), centre(target * t_scale).to(device)
+    # in the model's float type: a float64 model (the equivalence tests) computes in float64
+    device, dtype = next(model.parameters()).device, next(model.parameters()).dtype
+    driving, target = centre(driving.to(device, dtype) * d_scale), centre(target.to(device, dtype) * t_scale)
     B, T = driving.shape[:2]
     length = min(window, T)  # every window has this length (the last is flush with the end)
     model.check_inputs(driving[:, :length], target, 0)
@@ -117,14 +118,14 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
                                 for s in range(0, T, frames_per_pass)])
     prepared = model.prepare_target(target)
     # The temporal mixing, window by window, blended into one code per frame: (B, T, C).
-    codes = torch.zeros(B, T, model.config.channels, device=device)
-    weight = torch.zeros(T, device=device)
+    codes = torch.zeros(B, T, model.config.channels, device=device, dtype=dtype)
+    weight = torch.zeros(T, device=device, dtype=dtype)
     for s in window_starts(T, window, window - overlap):
-        w = window_weights(T, s, s + length, overlap).to(device)
+        w = window_weights(T, s, s + length, overlap).to(device, dtype)
         codes[:, s:s + length] += w[None, :, None] * model.window_codes(frames.frames(s, s + length))
         weight[s:s + length] += w
     codes /= weight[None, :, None]
-    out = torch.empty(B, T, target.shape[1], 3, device=device)
+    out = torch.empty(B, T, target.shape[1], 3, device=device, dtype=dtype)
     for s in range(0, T, frames_per_pass):
         e = min(s + frames_per_pass, T)
         z = model.latents(frames.frames(s, e), prepared, codes=codes[:, s:e])  # (B, n, N2, C)
