@@ -61,14 +61,16 @@ def test_laplacian_loss_on_complete_rings_is_the_whole_meshs_there(sample):
 
 def test_decoding_every_vertex_through_an_index_is_decoding_them_all():
     torch.manual_seed(0)
-    model = LART(LARTConfig(**TINY)).eval()
-    driving, target = torch.randn(2, 3, 30, 3), torch.randn(2, 40, 3)
+    # float64: the gathered and the whole decode sum in other orders, so float32 would
+    # differ by CPU-dependent rounding; the same maths agrees here to ~1e-15
+    model = LART(LARTConfig(**TINY)).double().eval()
+    driving, target = torch.randn(2, 3, 30, 3).double(), torch.randn(2, 40, 3).double()
     perm = torch.stack([torch.randperm(40), torch.randperm(40)])
     with torch.no_grad():
         full = model(driving, target)  # (2, 3, 40, 3)
         z = model.encode(driving, target, index=perm)
         sub = model.decode(z, target, index=perm)
-    torch.testing.assert_close(sub, gather_vertices(full, perm), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(sub, gather_vertices(full, perm), rtol=1e-10, atol=1e-10)
     with torch.no_grad():
         part = model.decode(model.encode(driving, target, index=perm[:, :25]), target, index=perm[:, :25])
     assert part.shape == (2, 3, 25, 3) and torch.isfinite(part).all()
