@@ -44,9 +44,13 @@ class Family:
     def name(self) -> str:
         return self.fn.__name__
 
-    def __call__(self, t: np.ndarray, amp: float = 1.0, freq: float | None = None,
-                 phase: float = 0.0, side: int = 1):
-        return self.fn(t, amp=amp, freq=self.freq if freq is None else freq, phase=phase, side=side)
+    @property
+    def typical_params(self) -> dict:
+        """amp 1, the typical `freq`, phase 0, side +1: what `Motion.typical` and a bare call use."""
+        return {"amp": 1.0, "freq": self.freq, "phase": 0.0, "side": 1}
+
+    def __call__(self, t: np.ndarray, **params):
+        return self.fn(t, **{**self.typical_params, **params})
 
 
 def family(freq: float) -> Callable[[Callable], Family]:
@@ -89,7 +93,7 @@ class Motion:
     @classmethod
     def typical(cls, family: str, **params) -> "Motion":
         """The family at its typical parameters (amp 1, `typical_freq`, phase 0, side +1), with overrides."""
-        return cls(family, {"amp": 1.0, "freq": cls.typical_freq(family), "phase": 0.0, "side": 1, **params})
+        return cls(family, {**cls.library[family].typical_params, **params})
 
     def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""

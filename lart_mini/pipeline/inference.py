@@ -108,7 +108,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
     d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
     # in the model's float type: a float64 model (the equivalence tests) computes in float64
-    device, dtype = next(model.parameters()).device, next(model.parameters()).dtype
+    weights = next(model.parameters())
+    device, dtype = weights.device, weights.dtype
     driving, target = centre(driving.to(device, dtype) * d_scale), centre(target.to(device, dtype) * t_scale)
     B, T = driving.shape[:2]
     length = min(window, T)  # every window has this length (the last is flush with the end)
