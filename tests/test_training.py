@@ -1,5 +1,6 @@
 """Training, checkpoints, evaluation and inference: round trips, exact resume, sliding windows."""
 import json
+from dataclasses import replace
 
 import pytest
 import torch
@@ -11,7 +12,7 @@ from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import interpolate, transfer
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.run_config import TrainConfig, load_run_config, pick_device
-from lart_mini.pipeline.training import batch_for_step, train, _datasets
+from lart_mini.pipeline.training import batch_for_step, train, train_lineage, _datasets
 
 from helpers import TINY
 
@@ -238,3 +239,44 @@ def test_fine_tuning_starts_from_the_given_checkpoints_weights(tmp_path):
     other = "vertex" if mc.norm_weights == "density" else "density"
     out = train(LARTConfig(**{**TINY, "norm_weights": other}), tc, tmp_path / "d", progress=False)
     assert read_checkpoint(out)["config"]["norm_weights"] == other
+
+
+def test_a_stopped_run_is_the_full_runs_first_steps_and_resumes_to_its_end(tmp_path):
+    # stop_at ends the same trajectory early (the schedule stays the full run's): the stopped
+    # run's weights are the full run's at that step, and resuming without stop_at finishes it
+    mc, tc = LARTConfig(**TINY), _tiny_train_config(checkpoint_every=6)
+    straight = train(mc, tc, tmp_path / "a", progress=False)
+    stopped = train(mc, replace(tc, stop_at=4), tmp_path / "b", progress=False)
+    assert read_checkpoint(stopped)["step"] == 4
+    _train_until(mc, replace(tc, checkpoint_every=2), tmp_path / "c", stop_after=4)
+    at4 = read_checkpoint(tmp_path / "c" / "last.pt")["model"]
+    for k, v in read_checkpoint(stopped)["model"].items():
+        torch.testing.assert_close(v, at4[k], rtol=0, atol=0, msg=k)
+    finished = train(mc, tc, tmp_path / "b", resume=True, progress=False)
+    for k, v in read_checkpoint(finished)["model"].items():
+        torch.testing.assert_close(v, read_checkpoint(straight)["model"][k], rtol=0, atol=0, msg=k)
+    with pytest.raises(ValueError, match="stop_at"):
+        replace(tc, stop_at=7)
+
+
+def test_a_lineage_trains_the_run_it_fine_tunes_from_first(tmp_path):
+    configs, runs = tmp_path / "configs", tmp_path / "runs"
+    configs.mkdir()
+    base = {"steps": 2, "batch_size": 1, "log_every": 1, "checkpoint_every": 2, "device": "cpu"}
+    (configs / "first.json").write_text(json.dumps({"model": TINY, "train": base}))
+    # lr 0: the second run's weights are exactly the first run's result
+    (configs / "second.json").write_text(json.dumps(
+        {"model": TINY, "train": {**base, "steps": 1, "lr": 0.0, "init_from": "first.pt"}}))
+    out = train_lineage("second", runs, configs, progress=False)
+    assert out == runs / "second" / "last.pt"
+    first = read_checkpoint(runs / "first" / "last.pt")
+    assert first["step"] == 2
+    for k, v in read_checkpoint(out)["model"].items():
+        torch.testing.assert_close(v, first["model"][k], rtol=0, atol=0, msg=k)
+    assert read_checkpoint(out)["train_config"]["init_from"] == str(runs / "first" / "last.pt")
+    # run again: both runs are found finished and nothing is retrained or overwritten
+    stamp = (runs / "first" / "last.pt").stat().st_mtime_ns
+    assert train_lineage("second", runs, configs, progress=False) == out
+    assert (runs / "first" / "last.pt").stat().st_mtime_ns == stamp
+    with pytest.raises(FileNotFoundError, match="no run config 'third'"):
+        train_lineage("third", runs, configs, progress=False)

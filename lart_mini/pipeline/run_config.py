@@ -22,7 +22,10 @@ class TrainConfig:
     """How to train (the model's own sizes live in LARTConfig).
 
     Attributes:
-        steps: optimiser steps in all. batch_size: B.
+        steps: optimiser steps in all: the schedule (milestones, phase 2) is laid out over
+            them. batch_size: B.
+        stop_at: None, or end the run after this many of its `steps` (a run stopped early
+            and shipped as it stood, e.g. lart_small_v3; its schedule is still the full run's).
         lr: Adam's learning rate (the paper's 5e-5 is for 200 epochs; short CPU runs need more).
         milestones: fractions of `steps` where the learning rate is multiplied by `gamma`.
         phase2_start: fraction of `steps` after which phase 2 (metric loss, skipped frames) runs.
@@ -43,6 +46,7 @@ class TrainConfig:
     """
 
     steps: int = 2000
+    stop_at: int | None = None
     batch_size: int = 4
     lr: float = 5e-4
     milestones: tuple[float, ...] = (0.6, 0.85)
@@ -66,6 +70,8 @@ class TrainConfig:
         if self.steps < 1 or self.batch_size < 1 or self.frames < 1:
             raise ValueError(f"steps, batch_size and frames must be >= 1, got {self.steps}, "
                              f"{self.batch_size}, {self.frames}")
+        if self.stop_at is not None and not 1 <= self.stop_at <= self.steps:
+            raise ValueError(f"stop_at must be in [1, steps = {self.steps}] or None, got {self.stop_at}")
         if self.decode_vertices < 0:
             raise ValueError(f"decode_vertices must be >= 0 (0 decodes every vertex), got {self.decode_vertices}")
 

@@ -136,6 +136,38 @@ def train(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bo
     return train_model(model_config, tc, out, resume, progress)[1]
 
 
+def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | None = None,
+                  progress: bool = True) -> Path:
+    """Train a packaged run config and, before it, every packaged run it fine-tunes from.
+
+    A config whose `init_from` is a shipped checkpoint made by a config of the same name
+    (``"lart_small_v3.pt"`` and configs/lart_small_v3.json) first trains that config, into
+    `runs`/<its name>, recursively, and then starts from the result instead of the shipped
+    file: the whole chain that made a shipped checkpoint, from scratch. A run already in
+    `runs` is resumed (a finished one returns at once).
+
+    Args:
+        name: a config name in `configs` (default: the package's lart_mini/configs).
+        runs: the folder holding one run folder per config.
+
+    Returns:
+        The path of the last run's checkpoint, `runs`/`name`/last.pt.
+    """
+    from .run_config import CONFIGS, load_run_config
+
+    configs = Path(configs) if configs is not None else CONFIGS
+    path = configs / f"{name}.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"no run config {name!r} in {configs}")
+    model_config, tc = load_run_config(path)
+    parent = None if tc.init_from is None else Path(tc.init_from)
+    if parent is not None and parent.suffix == ".pt" and parent.name == tc.init_from \
+            and (configs / f"{parent.stem}.json").is_file():
+        tc = replace(tc, init_from=str(train_lineage(parent.stem, runs, configs, progress)))
+    out = Path(runs) / name
+    return train(model_config, tc, out, resume=(out / "last.pt").exists(), progress=progress)
+
+
 def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
                 progress: bool = True) -> tuple[LART, Path]:
     """`train`, returning this process's trained model too (each rank's, under torchrun)."""
@@ -160,7 +192,10 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         payload = read_checkpoint(ckpt_path, map_location=device)
         # Settings added since the run started count as their defaults.
         saved = {**jsonable(TrainConfig()), **payload["train_config"]}
-        if payload["config"] != model_config.to_dict() or saved != jsonable(tc):
+        # stop_at only says where the same trajectory ends: a stopped run may be resumed further
+        ours = jsonable(tc)
+        saved.pop("stop_at"), ours.pop("stop_at")
+        if payload["config"] != model_config.to_dict() or saved != ours:
             raise InputError(f"{ckpt_path} was trained with other settings; resume with the same config")
         model.load_state_dict(payload["model"])
         optim.load_state_dict(payload["optimizer"])
@@ -178,13 +213,14 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         out.mkdir(parents=True, exist_ok=True)
     phase1, phase2 = _datasets(tc)
     phase2_from = round(tc.phase2_start * tc.steps)
-    bar = tqdm(total=tc.steps, initial=step, desc="train", unit="step", disable=not progress or rank > 0)
+    last = tc.steps if tc.stop_at is None else tc.stop_at
+    bar = tqdm(total=last, initial=step, desc="train", unit="step", disable=not progress or rank > 0)
     model.train()
     dtype = next(model.parameters()).dtype
     loss_fn = _Loss(model, tc.decode_vertices)
     if world > 1:
         loss_fn = torch.nn.parallel.DistributedDataParallel(loss_fn, device_ids=[device] if device.type == "cuda" else None)
-    while step < tc.steps:
+    while step < last:
         t0 = time.perf_counter()
         in_phase2 = step >= phase2_from and tc.frames >= 2
         batch = batch_for_step(phase2 if in_phase2 else phase1, step, tc.batch_size, rank, world)
@@ -198,7 +234,7 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         step += 1
         elapsed += time.perf_counter() - t0
         bar.update(1)
-        if step % tc.log_every == 0 or step == tc.steps:
+        if step % tc.log_every == 0 or step == last:
             values = _mean_over_ranks(terms, world)
             row = {"step": step, "phase": 2 if in_phase2 else 1, "lr": optim.param_groups[0]["lr"],
                    "elapsed_s": round(elapsed, 2), **values}
@@ -206,7 +242,7 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
                 with open(log_path, "a") as fh:
                     fh.write(json.dumps(row) + "\n")
             bar.set_postfix(rec=f"{row['rec']:.2e}")
-        if rank == 0 and (step % tc.checkpoint_every == 0 or step == tc.steps):
+        if rank == 0 and (step % tc.checkpoint_every == 0 or step == last):
             save_checkpoint(ckpt_path, model, step, {"elapsed_s": elapsed, "world_size": world},
                             train_config=jsonable(tc), optimizer=optim.state_dict(),
                             scheduler=sched.state_dict(), generator=generator.get_state())
