@@ -180,9 +180,9 @@ def test_the_api_pages_list_the_public_names(reading):
     pages, _, _ = reading
     for package in (lart_mini, data_gen):
         ids = set(pages[f"docs/api/{package.__name__}.html"]["ids"])
-        # constants have no docstring of their own to show; every class and function must be there
-        documented = [n for n in package.__all__ if callable(getattr(package, n))]
-        missing = [n for n in documented if f"{package.__name__}.{n}" not in ids]
+        # classes and functions by autodoc; the constants, which carry no docstring of their
+        # own, by the page's "Constants" section
+        missing = [n for n in package.__all__ if f"{package.__name__}.{n}" not in ids]
         assert not missing, f"{package.__name__}: not on its API page: {missing}"
     assert {"lart_mini.LART", "lart_mini.transfer", "lart_mini.load_pretrained"} <= set(
         pages["docs/api/lart_mini.html"]["ids"])
