@@ -4,8 +4,9 @@ Each body (`data_gen.bodies.<name>.motions`) has a library of families, each a s
 function of time (sums of sinusoids and smooth envelopes) that drives the body's anatomical
 degrees of freedom within their ranges, split once into seen families (train, and test on
 held-out parameter seeds) and unseen ones (test only); it subclasses `Motion` with that
-library. Here: the generic `Motion`, its random parameters (`sample_motion`) and time at
-30 fps (`frame_times`).
+library, its seen families, its DOF table and its `dofs_to_rotations` as class keywords,
+and its `sample_motion` is that class's `Motion.sample`. Here: the generic `Motion`, its
+random parameters (`Motion.sample`) and time at 30 fps (`frame_times`).
 
 Dimensions: T frames, J joints.
 """
@@ -34,7 +35,7 @@ class Family:
     Attributes:
         fn: t (T,) s, amp (x), freq (Hz), phase (rad), side (+1 left / -1 right) ->
             ({"joint.dof": (T,) radians}, root translation (T, 3) m).
-        freq: the typical frequency, Hz (`sample_motion` draws 0.8-1.2 x this).
+        freq: the typical frequency, Hz (`Motion.sample` draws 0.8-1.2 x this).
     """
 
     fn: Callable
@@ -62,7 +63,9 @@ def family(freq: float) -> Callable[[Callable], Family]:
 class Motion:
     """One sampled motion: a family and its parameters, evaluated at any times.
 
-    A body subclasses it with its own `library`, `to_rotations` and `dof_table`.
+    A body subclasses it with its own data as class keywords, e.g.
+    ``class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS,
+    to_rotations=dofs_to_rotations)``.
 
     Attributes:
         family: the family's name, e.g. "walk".
@@ -79,6 +82,14 @@ class Motion:
     #:
     #: :meta hide-value:
     dof_table: ClassVar[dict] = {}
+    #: The families `sample` draws from by default (train and the seen split).
+    seen: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, *, library: dict[str, Family], seen: tuple[str, ...], dof_table: dict,
+                          to_rotations: Callable[[dict[str, np.ndarray], int], np.ndarray], **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.library, cls.seen, cls.dof_table = library, tuple(seen), dof_table
+        cls.to_rotations = staticmethod(to_rotations)
 
     @staticmethod
     def to_rotations(dofs: dict[str, np.ndarray], num_frames: int) -> np.ndarray:
@@ -94,6 +105,24 @@ class Motion:
     def typical(cls, family: str, **params) -> "Motion":
         """The family at its typical parameters (amp 1, `typical_freq`, phase 0, side +1), with overrides."""
         return cls(family, {**cls.library[family].typical_params, **params})
+
+    @classmethod
+    def sample(cls, rng: np.random.Generator, families: tuple[str, ...] | None = None) -> Motion:
+        """A random motion from one of `families` (default: `seen`): amplitude, speed, phase and side.
+
+        `families` = (EXPLORE,) draws a training-only exploring motion instead (data_gen.explore).
+        """
+        families = cls.seen if families is None else families
+        family = families[rng.integers(len(families))]
+        if family == EXPLORE:
+            return sample_explore(rng, cls)
+        params = {
+            "amp": float(rng.uniform(*AMPLITUDE)),
+            "freq": float(cls.typical_freq(family) * rng.uniform(*FREQUENCY)),
+            "phase": float(rng.uniform(0, 2 * np.pi)),
+            "side": int(rng.choice([-1, 1])),
+        }
+        return cls(family, params)
 
     def dofs(self, times: np.ndarray) -> dict[str, np.ndarray]:
         """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
@@ -122,21 +151,3 @@ def raised_cosine(t: np.ndarray, freq: float, phase: float) -> np.ndarray:
 def frame_times(num_frames: int, start: float = 0.0, step: int = 1) -> np.ndarray:
     """Times (T,) in seconds of `num_frames` frames at 30 fps, every `step`-th frame."""
     return start + np.arange(num_frames) * step / FPS
-
-
-def sample_motion(rng: np.random.Generator, families, motion: type) -> Motion:
-    """A random motion from one of `families` of `motion`'s library: amplitude, speed, phase and side.
-
-    `families` = (EXPLORE,) draws a training-only exploring motion instead (data_gen.explore).
-    """
-    family = families[rng.integers(len(families))]
-    if family == EXPLORE:
-        return sample_explore(rng, motion)
-    default_freq = motion.typical_freq(family)
-    params = {
-        "amp": float(rng.uniform(*AMPLITUDE)),
-        "freq": float(default_freq * rng.uniform(*FREQUENCY)),
-        "phase": float(rng.uniform(0, 2 * np.pi)),
-        "side": int(rng.choice([-1, 1])),
-    }
-    return motion(family, params)

@@ -6,10 +6,14 @@ TINY: a LART small enough that a forward pass takes milliseconds, with every par
 CHROMIUM, CHROMIUM_FLAGS, require_browser: the real-browser tests (test_browser.py,
 test_docs.py) drive Debian's Chromium through Playwright; they skip where either is
 missing, unless LART_REQUIRE_BROWSER=1 (CI sets it), which turns the skip into a failure.
+
+assert_within_limits_and_smooth: a body's motion family keeps its DOFs in range and smooth
+(test_motions.py, test_hand.py, test_quadruped.py).
 """
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
@@ -33,3 +37,23 @@ def require_browser():
         if os.environ.get("LART_REQUIRE_BROWSER") == "1":
             pytest.fail(msg)
         pytest.skip(msg)
+
+
+def assert_within_limits_and_smooth(motion, times, dof_table, max_step, max_second):
+    """Check one motion at times (T,) seconds; return its root translation (T, 3), metres (checked finite).
+
+    It must move some DOF, and each moved DOF stays in its `dof_table` range ("joint.dof" ->
+    (axis, (low, high) radians)) and changes by under `max_step` radians a frame, with a
+    second difference under `max_second` radians (smooth, not just bounded).
+    """
+    dofs = motion.dofs(times)
+    assert dofs, "a family must move something"
+    for name, values in dofs.items():
+        values = np.broadcast_to(values, times.shape)
+        low, high = dof_table[name][1]
+        assert values.min() >= low - 1e-9 and values.max() <= high + 1e-9, (name, values.min(), values.max())
+        assert np.abs(np.diff(values)).max() < max_step, name
+        assert np.abs(np.diff(values, 2)).max() < max_second, name
+    root = motion.root_translation(times)
+    assert root.shape == (len(times), 3) and np.isfinite(root).all()
+    return root

@@ -3,6 +3,7 @@ shape space, motions within anatomical limits, and meshes that stay whole when p
 import numpy as np
 import pytest
 import trimesh
+from helpers import assert_within_limits_and_smooth
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -214,18 +215,10 @@ def test_flexion_curls_towards_the_palm_and_abduction_spreads(tmpl):
 def test_family_stays_within_joint_limits_and_is_smooth(family):
     rng = np.random.default_rng(11)
     for motion in [_widest(family, rng) for _ in range(4)] + [hand.sample_motion(rng, (family,)) for _ in range(4)]:
-        dofs = motion.dofs(TIMES)
-        assert dofs, "a family must move something"
-        for name, values in dofs.items():
-            values = np.broadcast_to(values, TIMES.shape)
-            low, high = hand.DOFS[name][1]
-            assert values.min() >= low - 1e-9 and values.max() <= high + 1e-9, (name, values.min(), values.max())
-            # Bounded frame-to-frame change: measured at most 0.24 rad (count, a finger rising in 0.4 s).
-            assert np.abs(np.diff(values)).max() < 0.3, name
-            # Smooth, not just bounded: measured second difference at most 0.057 rad (count).
-            assert np.abs(np.diff(values, 2)).max() < 0.08, name
-        root = motion.root_translation(TIMES)
-        assert root.shape == (len(TIMES), 3) and np.isfinite(root).all() and np.abs(root).max() < 0.05
+        # Measured at most 0.24 rad a frame (count, a finger rising in 0.4 s) and 0.057 rad
+        # second difference (count).
+        root = assert_within_limits_and_smooth(motion, TIMES, hand.DOFS, max_step=0.3, max_second=0.08)
+        assert np.abs(root).max() < 0.05
 
 
 @pytest.mark.parametrize("family", sorted(hand.FAMILIES))

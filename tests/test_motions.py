@@ -1,6 +1,7 @@
 """Motion families: joint limits, smoothness, and edge lengths that stay bounded under LBS."""
 import numpy as np
 import pytest
+from helpers import assert_within_limits_and_smooth
 
 from data_gen import (FAMILIES, SEEN_FAMILIES, UNSEEN_FAMILIES, Motion, frame_times, humanoid, pose, sample_motion,
                       sample_shape, shaped_rest)
@@ -41,18 +42,8 @@ def test_every_family_has_a_typical_motion(name):
 @pytest.mark.parametrize("family", sorted(FAMILIES))
 def test_family_stays_within_joint_limits_and_is_smooth(family):
     for motion in _samples(family, 8, seed=11):
-        dofs = motion.dofs(TIMES)
-        assert dofs, "a family must move something"
-        for name, values in dofs.items():
-            values = np.broadcast_to(values, TIMES.shape)
-            low, high = DOFS[name][1]
-            assert values.min() >= low - 1e-9 and values.max() <= high + 1e-9, (name, values.min(), values.max())
-            # Bounded frame-to-frame change: measured at most 0.29 rad (punch) at 30 fps.
-            assert np.abs(np.diff(values)).max() < 0.32, name
-            # Smooth, not just bounded: the second difference is small too (measured at
-            # most 0.089 rad, kick's knee).
-            assert np.abs(np.diff(values, 2)).max() < 0.1, name
-        assert np.isfinite(motion.root_translation(TIMES)).all()
+        # Measured at most 0.29 rad a frame (punch) and 0.089 rad second difference (kick's knee).
+        assert_within_limits_and_smooth(motion, TIMES, DOFS, max_step=0.32, max_second=0.1)
 
 
 @pytest.mark.parametrize("family", sorted(FAMILIES))

@@ -4,6 +4,7 @@ import itertools
 import numpy as np
 import pytest
 import trimesh
+from helpers import assert_within_limits_and_smooth
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -231,18 +232,10 @@ def test_split_covers_the_families():
 @pytest.mark.parametrize("family", sorted(q.FAMILIES))
 def test_family_stays_within_limits_and_is_smooth(family):
     for motion in _widest(family, 11, 8):
-        dofs = motion.dofs(TIMES)
-        assert dofs, "a family must move something"
-        for name, values in dofs.items():
-            values = np.broadcast_to(values, TIMES.shape)
-            low, high = q.DOFS[name][1]
-            assert values.min() >= low - 1e-9 and values.max() <= high + 1e-9, (name, values.min(), values.max())
-            # Measured at most 0.24 rad a frame and 0.15 rad second difference (the carpus
-            # folding in a fast trot or gallop, ~14 frames a stride at 30 fps).
-            assert np.abs(np.diff(values)).max() < 0.3, name
-            assert np.abs(np.diff(values, 2)).max() < 0.2, name
-        root = motion.root_translation(TIMES)
-        assert root.shape == (len(TIMES), 3) and np.isfinite(root).all() and np.abs(root).max() < 0.4
+        # Measured at most 0.24 rad a frame and 0.15 rad second difference (the carpus
+        # folding in a fast trot or gallop, ~14 frames a stride at 30 fps).
+        root = assert_within_limits_and_smooth(motion, TIMES, q.DOFS, max_step=0.3, max_second=0.2)
+        assert np.abs(root).max() < 0.4
         assert np.abs(np.diff(root, axis=0)).max() < 0.02  # metres a frame
 
 

@@ -10,11 +10,9 @@ Dimensions: N vertices, J = 16 joints.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-
 import numpy as np
 
-from ...shapes import TRUNCATION, along, scale_bones, truncated_normal
+from ...shapes import along, scale_bones, shape_space
 from ...skeleton import Skeleton
 from ...template import Template
 from .template import CHAINS, J
@@ -30,35 +28,14 @@ DISTRIBUTION = {
 }
 #: The largest bounding-box side of any hand, metres, at rest or posed (hi = 10 lo).
 SCALE = (0.05, 0.5)
-_MEAN = {name: mean for name, (mean, _) in DISTRIBUTION.items()}
-
-
-@dataclass(frozen=True)
-class HandShape:
-    """Hand measurements: hand_length in metres (wrist joint to middle fingertip), the rest factors.
-
-    The defaults are the mean hand.
-    """
-
-    hand_length: float = _MEAN["hand_length"]
-    palm_width: float = _MEAN["palm_width"]
-    palm_thickness: float = _MEAN["palm_thickness"]
-    finger_length: float = _MEAN["finger_length"]
-    finger_girth: float = _MEAN["finger_girth"]
-    thumb_length: float = _MEAN["thumb_length"]
-
-    @property
-    def root_scale(self) -> float:
-        """Hand length relative to the mean hand (the root motion scales with it)."""
-        return self.hand_length / DISTRIBUTION["hand_length"][0]
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-def sample_shape(rng: np.random.Generator) -> HandShape:
-    """One shape from the documented distribution (module docstring)."""
-    return HandShape(**truncated_normal(rng, DISTRIBUTION, TRUNCATION))
+HandShape = shape_space(
+    "HandShape", DISTRIBUTION, size="hand_length", module=__name__,
+    doc="Hand measurements: hand_length in metres (wrist joint to middle fingertip), the rest factors; "
+        "the defaults are the mean hand.")
+#: Every body's shape class under one name (data_gen.domains).
+Shape = HandShape
+#: sample_shape(rng) -> HandShape: one shape from the documented distribution (module docstring).
+sample_shape = HandShape.sample
 
 
 def _bone_scales(skeleton: Skeleton, shape: HandShape) -> np.ndarray:
@@ -82,7 +59,3 @@ def shaped_rest(template: Template, shape: HandShape) -> tuple[np.ndarray, Skele
     wrist = joints[J["wrist"]]
     k = shape.hand_length / (verts[:, 1].max() - wrist[1])
     return wrist + (verts - wrist) * k, Skeleton(sk.names, sk.parents, wrist + (joints - wrist) * k)
-
-
-#: Every body's shape class under one name (data_gen.domains).
-Shape = HandShape

@@ -14,11 +14,9 @@ Dimensions: N vertices, J joints.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
-
 import numpy as np
 
-from ...shapes import TRUNCATION, along, outside_truncation, scale_bones, truncated_normal
+from ...shapes import along, scale_bones, shape_space
 from ...skeleton import Skeleton
 from ...template import Template
 from .template import J
@@ -39,42 +37,15 @@ DISTRIBUTION = {
 }
 #: The largest bounding-box side of any body, metres, at rest or posed (hi = 10 lo).
 SCALE = (0.3, 3.0)
-_MEAN = {name: mean for name, (mean, _) in DISTRIBUTION.items()}
-
-
-@dataclass(frozen=True)
-class Shape:
-    """Body measurements: height in metres, belly bulge in metres, the rest are factors (defaults: the mean body)."""
-
-    height: float = _MEAN["height"]
-    leg_length: float = _MEAN["leg_length"]
-    arm_length: float = _MEAN["arm_length"]
-    torso_length: float = _MEAN["torso_length"]
-    shoulder_width: float = _MEAN["shoulder_width"]
-    hip_width: float = _MEAN["hip_width"]
-    arm_girth: float = _MEAN["arm_girth"]
-    leg_girth: float = _MEAN["leg_girth"]
-    torso_girth: float = _MEAN["torso_girth"]
-    head_size: float = _MEAN["head_size"]
-    belly: float = _MEAN["belly"]
-
-    def to_array(self) -> np.ndarray:
-        return np.array([getattr(self, f.name) for f in fields(self)])
-
-    @property
-    def root_scale(self) -> float:
-        """Stature relative to the mean body: a motion's root translation (a bob, a jump) scales with it."""
-        return self.height / DISTRIBUTION["height"][0]
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-
-def sample_shape(rng: np.random.Generator) -> Shape:
-    """One shape from the documented distribution (module docstring)."""
-    values = truncated_normal(rng, DISTRIBUTION, TRUNCATION)
-    values["belly"] = max(values["belly"], 0.0)
-    return Shape(**values)
+# A negative belly bulge is not a body: sampled shapes clip it to 0.
+Shape = shape_space("Shape", DISTRIBUTION, size="height", floors={"belly": 0.0}, module=__name__,
+                    doc="Body measurements: height in metres, belly bulge in metres, the rest are factors "
+                        "(defaults: the mean body).")
+#: sample_shape(rng) -> Shape: one shape from the documented distribution (module docstring).
+sample_shape = Shape.sample
+#: out_of_range_shape(rng, z_range) -> Shape: every parameter at mean +- sd * |z|, |z| ~ U(z_range), random
+#: sign, the belly clipped as in sampling; beyond TRUNCATION, a body outside training (data_gen.variants).
+out_of_range_shape = Shape.out_of_range
 
 
 def _bone_scales(skeleton: Skeleton, shape: Shape) -> np.ndarray:
@@ -104,12 +75,7 @@ def _bone_scales(skeleton: Skeleton, shape: Shape) -> np.ndarray:
 
 
 def shaped_rest(template: Template, shape: Shape) -> tuple[np.ndarray, Skeleton]:
-    """The template's rest mesh and skeleton with a shape applied.
-
-    Returns:
-        vertices: float array of shape (N, 3), metres, feet on y = 0.
-        skeleton: the same joint tree with the shape's rest joints (J, 3).
-    """
+    """The shaped rest mesh (N, 3) float metres, feet on y = 0, and its Skeleton of shaped rest joints (J, 3)."""
     sk = template.skeleton
     verts, joints = scale_bones(template, _bone_scales(sk, shape))
     # Belly: a forward bulge over the abdomen, fading to nothing at the sides and back.
@@ -125,13 +91,3 @@ def shaped_rest(template: Template, shape: Shape) -> tuple[np.ndarray, Skeleton]
     verts = (verts - ground) * k
     joints = (joints - ground) * k
     return verts, Skeleton(sk.names, sk.parents, joints)
-
-
-def out_of_range_shape(rng: np.random.Generator, z_range: tuple[float, float]) -> Shape:
-    """A shape with every parameter at mean +- sd * |z|, |z| ~ U(z_range), random sign (the belly clipped to >= 0).
-
-    With z_range beyond TRUNCATION: a body outside the training distribution (data_gen.variants).
-    """
-    values = outside_truncation(rng, DISTRIBUTION, z_range)
-    values["belly"] = max(values["belly"], 0.0)  # a negative bulge is not a body
-    return Shape(**values)

@@ -149,18 +149,11 @@ SEEN_FAMILIES = ("walk", "trot", "sit", "tail_wag")
 UNSEEN_FAMILIES = ("gallop", "head_turn")
 
 
-class Motion(generic.Motion):
+class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations):
     """One sampled quadruped motion: a family of FAMILIES and its parameters (amp, freq Hz, phase rad, side +-1)."""
 
-    library = FAMILIES
-    to_rotations = staticmethod(dofs_to_rotations)
-    dof_table = DOFS
 
-
-def sample_motion(rng: np.random.Generator, families=SEEN_FAMILIES) -> Motion:
-    """A random motion from one of `families`: amplitude, speed, phase and side (data_gen.motions)."""
-    return generic.sample_motion(rng, families, Motion)
-
-
+#: sample_motion(rng, families=SEEN_FAMILIES) -> Motion: amplitude, speed, phase and side (`Motion.sample`).
+sample_motion = Motion.sample
 #: pose(template, shape, motion, times=None, rotations=None, with_joints=False) -> (T, N, 3) metres (data_gen.pose).
 pose = posing(shaped_rest)

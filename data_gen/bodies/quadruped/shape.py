@@ -13,11 +13,9 @@ Dimensions: N vertices, J = 25 joints.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-
 import numpy as np
 
-from ...shapes import TRUNCATION, along, scale_bones, truncated_normal
+from ...shapes import BodyShape, along, scale_bones, shape_space
 from ...skeleton import Skeleton
 from ...template import Template
 from .template import LEGS, MEAN_WITHERS, SEGMENTS, TAIL_TIP, WITHERS_TOP, J
@@ -30,36 +28,14 @@ DISTRIBUTION = {
 }
 #: Largest bounding-box side (m) of every shape, at rest and posed: a factor of exactly 10.
 SCALE = (0.3, 3.0)
-_MEAN = {name: mean for name, (mean, _) in DISTRIBUTION.items()}
-
-
-@dataclass(frozen=True)
-class QuadrupedShape:
-    """Body measurements: withers height in metres, the rest are factors of the mean animal (the defaults)."""
-
-    withers_height: float = _MEAN["withers_height"]
-    body_length: float = _MEAN["body_length"]
-    leg_length: float = _MEAN["leg_length"]
-    girth: float = _MEAN["girth"]
-    leg_girth: float = _MEAN["leg_girth"]
-    neck_length: float = _MEAN["neck_length"]
-    head_size: float = _MEAN["head_size"]
-    tail_length: float = _MEAN["tail_length"]
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @property
-    def size(self) -> float:
-        """Overall scale relative to the mean animal (root motion scales with it)."""
-        return self.withers_height / MEAN_WITHERS
-
-    root_scale = size
-
-
-def sample_shape(rng: np.random.Generator) -> QuadrupedShape:
-    """One shape from the documented distribution (module docstring)."""
-    return QuadrupedShape(**truncated_normal(rng, DISTRIBUTION, TRUNCATION))
+QuadrupedShape = shape_space(
+    "QuadrupedShape", DISTRIBUTION, size="withers_height", module=__name__,
+    doc="Body measurements: withers height in metres, the rest are factors of the mean animal (the defaults).",
+    namespace={"size": BodyShape.root_scale})  # its tests name root_scale .size
+#: Every body's shape class under one name (data_gen.domains).
+Shape = QuadrupedShape
+#: sample_shape(rng) -> QuadrupedShape: one shape from the documented distribution (module docstring).
+sample_shape = QuadrupedShape.sample
 
 
 def _bone_scales(skeleton: Skeleton, s: QuadrupedShape) -> np.ndarray:
@@ -86,12 +62,7 @@ def _bone_scales(skeleton: Skeleton, s: QuadrupedShape) -> np.ndarray:
 
 
 def shaped_rest(template: Template, shape: QuadrupedShape) -> tuple[np.ndarray, Skeleton]:
-    """The template's rest mesh and skeleton with a shape applied.
-
-    Returns:
-        vertices: float64 array of shape (N, 3), metres, paws on y = 0.
-        skeleton: the same joint tree with the shape's rest joints (J, 3).
-    """
+    """The shaped rest mesh (N, 3) float64 metres, paws on y = 0, and its Skeleton of shaped rest joints (J, 3)."""
     sk = template.skeleton
     verts, joints = scale_bones(template, _bone_scales(sk, shape))
     # Scale the whole animal to its withers height (top of the ribcage), paws on the floor.
@@ -100,7 +71,3 @@ def shaped_rest(template: Template, shape: QuadrupedShape) -> tuple[np.ndarray, 
     k = shape.withers_height / (withers - floor)
     ground = np.array([0.0, floor, 0.0])
     return (verts - ground) * k, Skeleton(sk.names, sk.parents, (joints - ground) * k)
-
-
-#: Every body's shape class under one name (data_gen.domains).
-Shape = QuadrupedShape
