@@ -280,3 +280,13 @@ def test_a_lineage_trains_the_run_it_fine_tunes_from_first(tmp_path):
     assert (runs / "first" / "last.pt").stat().st_mtime_ns == stamp
     with pytest.raises(FileNotFoundError, match="no run config 'third'"):
         train_lineage("third", runs, configs, progress=False)
+
+
+def test_a_shipped_checkpoint_loads_by_name_with_or_without_its_suffix():
+    from lart_mini.pipeline.inference import load_pretrained
+
+    a, b = load_pretrained("hand_small"), load_pretrained("hand_small.pt")
+    for (k, v), w in zip(a.state_dict().items(), b.state_dict().values()):
+        torch.testing.assert_close(v, w, rtol=0, atol=0, msg=k)
+    with pytest.raises(FileNotFoundError, match="the package ships: .*lart_small"):
+        load_pretrained("lart_smal")

@@ -23,8 +23,16 @@ def pretrained_for(domain: str = "human") -> Path:
 
 
 def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") -> LART:
-    """The checkpoint shipped with the package (trained by a committed config), in eval mode."""
-    return load_model(CHECKPOINTS / name, map_location=device)[0]
+    """A checkpoint shipped with the package (trained by a committed config), in eval mode.
+
+    `name` is a file in lart_mini/checkpoints, with or without ".pt" ("hand_small" or
+    "hand_small.pt"); an unknown name's error lists the shipped ones.
+    """
+    path = CHECKPOINTS / (name if name.endswith(".pt") else f"{name}.pt")
+    if not path.is_file():
+        shipped = ", ".join(sorted(p.stem for p in CHECKPOINTS.glob("*.pt")))
+        raise FileNotFoundError(f"no shipped checkpoint {name!r}; the package ships: {shipped}")
+    return load_model(path, map_location=device)[0]
 
 
 def _as_batch(x, dims: int, name: str) -> tuple[torch.Tensor, bool]:
