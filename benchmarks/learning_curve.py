@@ -1,7 +1,7 @@
 """The shipped lart_small's learning curve: release PMD against the training steps behind it.
 
-Follows the shipped checkpoint's lineage (each run config's `init_from` names the run it
-fine-tunes), reads each checkpoint's step count and its release evaluation (128 samples per
+Follows the shipped checkpoint's lineage (`run_config.lineage`: each run config's `init_from`
+names the run it fine-tunes), reads each checkpoint's step count and its release evaluation (128 samples per
 split), and fits PMD = a * steps^-b on the seen and on the unseen split (least squares in
 log-log). The fit then says how many steps x 4 samples the issue's targets (seen 3.0,
 unseen 10.0 x 1e-4) and the paper's DFAUST figures (0.41 / 1.80) would take if the curve
@@ -17,28 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
-from lart_mini.pipeline.checkpoint import CHECKPOINTS, read_checkpoint
-from lart_mini.pipeline.run_config import CONFIGS
+from lart_mini.pipeline.checkpoint import read_checkpoint, shipped
+from lart_mini.pipeline.run_config import lineage
 
 TARGETS = {"seen": (3.0, 0.41), "unseen": (10.0, 1.80)}  # (issue target, paper) x 1e-4
-
-
-def lineage(name: str) -> list[str]:
-    """Shipped names from the first run to `name`, following each config's init_from."""
-    chain = [name]
-    while True:
-        init = json.loads((CONFIGS / f"{chain[-1]}.json").read_text())["train"].get("init_from")
-        if init is None:
-            return chain[::-1]
-        chain.append(Path(init).stem)
 
 
 def main(name: str = "lart_small") -> str:
     rows, total, hours = [], 0, 0.0
     for run in lineage(name):
-        payload = read_checkpoint(CHECKPOINTS / f"{run}.pt")
+        payload = read_checkpoint(shipped(run))
         total += payload["step"]
-        ev = json.loads((CHECKPOINTS / f"{run}.eval.json").read_text())
+        ev = json.loads(shipped(run).with_suffix(".eval.json").read_text())
         hours += (ev.get("elapsed_s") or 0.0) / 3600
         pmd = {r["split"]: r["pmd"] * 1e4 for r in ev["results"]}
         rows.append((run, payload["step"], total, hours, pmd["seen"], pmd["unseen"]))

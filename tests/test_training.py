@@ -11,7 +11,7 @@ from lart_mini.cli import main as cli
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import interpolate, transfer
 from lart_mini.network.losses import pmd
-from lart_mini.pipeline.run_config import TrainConfig, load_run_config, pick_device
+from lart_mini.pipeline.run_config import TrainConfig, lineage, load_run_config, pick_device
 from lart_mini.pipeline.training import batch_for_step, train, train_lineage, _datasets
 
 from helpers import TINY
@@ -280,6 +280,8 @@ def test_a_lineage_trains_the_run_it_fine_tunes_from_first(tmp_path):
     assert (runs / "first" / "last.pt").stat().st_mtime_ns == stamp
     with pytest.raises(FileNotFoundError, match="no run config 'third'"):
         train_lineage("third", runs, configs, progress=False)
+    # the packaged chain behind the shipped checkpoint is whole: each config names the one before
+    assert lineage("lart_small") == ["lart_small_v2", "lart_small_v3", "lart_small_v4", "lart_small"]
 
 
 def test_a_shipped_checkpoint_loads_by_name_with_or_without_its_suffix():

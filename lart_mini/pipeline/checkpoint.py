@@ -23,6 +23,18 @@ _KIND = "lart_mini.checkpoint"  # the format's name, kept when the module moved
 CHECKPOINTS = Path(str(resources.files("lart_mini") / "checkpoints"))
 
 
+def shipped(name: str) -> Path:
+    """The path of a checkpoint shipped in lart_mini/checkpoints, named with or without ".pt".
+
+    Raises FileNotFoundError naming the shipped checkpoints when there is none of that name.
+    """
+    path = CHECKPOINTS / (name if name.endswith(".pt") else f"{name}.pt")
+    if not path.is_file():
+        names = ", ".join(sorted(p.stem for p in CHECKPOINTS.glob("*.pt")))
+        raise FileNotFoundError(f"no shipped checkpoint {name!r}; the package ships: {names}")
+    return path
+
+
 class CheckpointError(ValueError):
     """A checkpoint file that cannot be used: truncated, foreign, or of another version."""
 

@@ -12,7 +12,7 @@ from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_points, sca
 from lart_mini.network.cache import EncodedFrames
 from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
-from .checkpoint import CHECKPOINTS, load_model
+from .checkpoint import CHECKPOINTS, load_model, shipped
 
 PRETRAINED = "lart_small.pt"
 
@@ -28,11 +28,7 @@ def load_pretrained(name: str = PRETRAINED, device: str | torch.device = "cpu") 
     `name` is a file in lart_mini/checkpoints, with or without ".pt" ("hand_small" or
     "hand_small.pt"); an unknown name's error lists the shipped ones.
     """
-    path = CHECKPOINTS / (name if name.endswith(".pt") else f"{name}.pt")
-    if not path.is_file():
-        shipped = ", ".join(sorted(p.stem for p in CHECKPOINTS.glob("*.pt")))
-        raise FileNotFoundError(f"no shipped checkpoint {name!r}; the package ships: {shipped}")
-    return load_model(path, map_location=device)[0]
+    return load_model(shipped(name), map_location=device)[0]
 
 
 def _as_batch(x, dims: int, name: str) -> tuple[torch.Tensor, bool]:

@@ -114,3 +114,25 @@ def resolve_config(name: str) -> Path:
     if packaged.is_file():
         return packaged
     raise FileNotFoundError(f"no run config {name!r} (neither a file nor one of lart_mini/configs/*.json)")
+
+
+def lineage(name: str, configs: str | Path | None = None) -> list[str]:
+    """The packaged runs behind config `name`, oldest first, `name` last.
+
+    A config's `init_from` continues the chain when it is a bare shipped file name made by
+    a config of the same name (``"lart_small_v3.pt"`` and configs/lart_small_v3.json); any
+    other `init_from` (a path, or None) ends it.
+    """
+    configs = Path(configs) if configs is not None else CONFIGS
+    chain = []
+    while True:
+        path = configs / f"{name}.json"
+        if not path.is_file():
+            raise FileNotFoundError(f"no run config {name!r} in {configs}")
+        chain.append(name)
+        init = load_run_config(path)[1].init_from
+        parent = None if init is None else Path(init)
+        if parent is None or parent.suffix != ".pt" or parent.name != init \
+                or not (configs / f"{parent.stem}.json").is_file():
+            return chain[::-1]
+        name = parent.stem

@@ -30,7 +30,7 @@ from lart_mini.network.config import LOSS_FIELDS, LARTConfig
 from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
 from lart_mini.network.model import LART
 from lart_mini.network.vertex_subset import batch_subset, gather_vertices
-from .checkpoint import CHECKPOINTS, config_of, read_checkpoint, save_checkpoint
+from .checkpoint import config_of, read_checkpoint, save_checkpoint, shipped
 from .run_config import TrainConfig, jsonable, pick_device
 
 
@@ -140,11 +140,10 @@ def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | No
                   progress: bool = True) -> Path:
     """Train a packaged run config and, before it, every packaged run it fine-tunes from.
 
-    A config whose `init_from` is a shipped checkpoint made by a config of the same name
-    (``"lart_small_v3.pt"`` and configs/lart_small_v3.json) first trains that config, into
-    `runs`/<its name>, recursively, and then starts from the result instead of the shipped
-    file: the whole chain that made a shipped checkpoint, from scratch. A run already in
-    `runs` is resumed (a finished one returns at once).
+    The runs of `run_config.lineage(name)` are trained oldest first, each into
+    `runs`/<its name>, and each fine-tune starts from the run before it instead of the
+    shipped file its config names: the whole chain that made a shipped checkpoint, from
+    scratch. A run already in `runs` is resumed (a finished one returns at once).
 
     Args:
         name: a config name in `configs` (default: the package's lart_mini/configs).
@@ -153,19 +152,17 @@ def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | No
     Returns:
         The path of the last run's checkpoint, `runs`/`name`/last.pt.
     """
-    from .run_config import CONFIGS, load_run_config
+    from .run_config import CONFIGS, lineage, load_run_config
 
     configs = Path(configs) if configs is not None else CONFIGS
-    path = configs / f"{name}.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"no run config {name!r} in {configs}")
-    model_config, tc = load_run_config(path)
-    parent = None if tc.init_from is None else Path(tc.init_from)
-    if parent is not None and parent.suffix == ".pt" and parent.name == tc.init_from \
-            and (configs / f"{parent.stem}.json").is_file():
-        tc = replace(tc, init_from=str(train_lineage(parent.stem, runs, configs, progress)))
-    out = Path(runs) / name
-    return train(model_config, tc, out, resume=(out / "last.pt").exists(), progress=progress)
+    previous = None
+    for run in lineage(name, configs):
+        model_config, tc = load_run_config(configs / f"{run}.json")
+        if previous is not None:
+            tc = replace(tc, init_from=str(previous))
+        out = Path(runs) / run
+        previous = train(model_config, tc, out, resume=(out / "last.pt").exists(), progress=progress)
+    return previous
 
 
 def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
@@ -274,9 +271,9 @@ def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -
 
 
 def _checkpoint_path(path: str | Path) -> Path:
-    """A path as given, or else the name of a shipped checkpoint (lart_mini/checkpoints)."""
+    """A path as given (one with a folder, or an existing file), or else a shipped checkpoint's name."""
     path = Path(path)
-    return path if path.exists() else CHECKPOINTS / path
+    return path if path.exists() or path.parent != Path(".") else shipped(str(path))
 
 
 def _mean_over_ranks(terms: dict, world: int) -> dict:

@@ -31,7 +31,7 @@ SCALE = (0.3, 3.0)
 QuadrupedShape = shape_space(
     "QuadrupedShape", DISTRIBUTION, size="withers_height", module=__name__,
     doc="Body measurements: withers height in metres, the rest are factors of the mean animal (the defaults).",
-    namespace={"size": BodyShape.root_scale})  # its tests name root_scale .size
+    namespace={"size": BodyShape.root_scale})  # the quadruped's own, older name for root_scale
 #: Every body's shape class under one name (data_gen.domains).
 Shape = QuadrupedShape
 #: sample_shape(rng) -> QuadrupedShape: one shape from the documented distribution (module docstring).
