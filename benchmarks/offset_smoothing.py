@@ -1,43 +1,60 @@
 """Does smoothing the output help the surface? Laplacian and Taubin smoothing of the offsets.
 
-For 32 seen samples, the shipped model's output offsets (output - target, per frame) are
-smoothed over the target mesh's 1-rings (k steps of x += lam * (mean of neighbours - x),
-Taubin adding a mu step), and PMD (x 1e-4), the face-normal error (degrees) and the edge
-distortion are printed for each setting. Run: python benchmarks/offset_smoothing.py [seen]
-(about 30 s on one core). The README quotes its result for lart_small_v4 (pass the
-checkpoint name as a second argument: lart_small_v4.pt).
+For 32 samples of a split, the model's output offsets (output - target, per frame) are
+smoothed over the target mesh's 1-rings: k steps of x -= lam * delta(x), delta the uniform
+Laplacian coordinates (`lart_mini.network.losses.laplacian_coordinates`), Taubin adding a
+step with mu after each. Prints PMD (x 1e-4), the face-normal error (degrees) and the edge
+distortion per setting.
+
+Run: python benchmarks/offset_smoothing.py [split] [checkpoint]   (about 30 s on one core;
+defaults seen, lart_small). The README quotes its result for lart_small_v4.
 """
-import torch, numpy as np, sys
-torch.set_num_threads(1)
-from lart_mini import load_pretrained
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import torch
+
 from data_gen.dataset import TripletConfig, TripletDataset
-from lart_mini.meshes.surface import normal_error_deg, edge_distortion
-from lart_mini.network.losses import pmd
-from lart_mini.network.edges import directed_edges
-split = sys.argv[1] if len(sys.argv) > 1 else "seen"
-model = load_pretrained(sys.argv[2] if len(sys.argv) > 2 else "lart_small.pt"); model.eval()
-ds = TripletDataset(TripletConfig(split=split, frames=3, driving_resolution="small", target_resolution="small", length=32, seed=0))
-def smoother(faces, N):
-    src, dst = (e.reshape(-1) for e in directed_edges(faces))
-    deg = torch.zeros(N).index_add_(0, src, torch.ones(len(src))).clamp_min(1)
-    def lap(v):  # (T,N,3) -> mean of neighbours - v
-        s = torch.zeros_like(v).index_add_(1, src, v[:, dst])
-        return s / deg[None, :, None] - v
-    return lap
-settings = [("none", 0, 0, 0)] + [(f"lap{k}", k, 0.5, 0.0) for k in (1, 2, 4)] + [(f"taubin{k}", k, 0.5, -0.53) for k in (2, 4, 8, 16)]
-res = {s[0]: [] for s in settings}
-with torch.no_grad():
-    for i in range(32):
+from lart_mini import load_pretrained
+from lart_mini.meshes.surface import edge_distortion, normal_error_deg
+from lart_mini.network.losses import laplacian_coordinates, pmd
+
+SAMPLES = 32
+#: name -> (steps, lam, mu); mu = 0 is plain Laplacian smoothing.
+SETTINGS = {"none": (0, 0.5, 0.0),
+            **{f"laplacian x{k}": (k, 0.5, 0.0) for k in (1, 2, 4)},
+            **{f"taubin x{k}": (k, 0.5, -0.53) for k in (2, 4, 8, 16)}}
+
+
+def smooth(offsets: torch.Tensor, faces: torch.Tensor, steps: int, lam: float, mu: float) -> torch.Tensor:
+    """offsets (T, N, 3) metres, smoothed over faces (F, 3); the same shape."""
+    for _ in range(steps):
+        for weight in (lam, mu) if mu else (lam,):
+            offsets = offsets - weight * laplacian_coordinates(offsets[None], faces)[0]
+    return offsets
+
+
+@torch.no_grad()
+def main(split: str = "seen", checkpoint: str = "lart_small") -> None:
+    torch.set_num_threads(1)
+    model = load_pretrained(checkpoint)
+    ds = TripletDataset(TripletConfig(split=split, frames=3, length=SAMPLES, seed=0))
+    scores = {name: [] for name in SETTINGS}  # name -> per-sample (PMD x 1e-4, degrees, distortion)
+    for i in range(SAMPLES):
         t = TripletDataset.tensors(ds.triplet(i))
-        d, tg, gt, f = t["driving"], t["target"], t["ground_truth"], t["target_faces"]
-        pred = model(d[None], tg[None])[0]
-        lap = smoother(f, tg.shape[0])
-        for name, k, lam, mu in settings:
-            disp = pred - tg[None]
-            for _ in range(k):
-                disp = disp + lam * lap(disp)
-                if mu: disp = disp + mu * lap(disp)
-            p = tg[None] + disp
-            res[name].append((float(pmd(p, gt)) * 1e4, float(normal_error_deg(p, gt, f).mean()), float(edge_distortion(p, gt, f).mean())))
-for name, r in res.items():
-    r = np.array(r); print(split, name, np.round(r.mean(0), 3))
+        target, gt, faces = t["target"], t["ground_truth"], t["target_faces"]
+        offsets = model(t["driving"][None], target[None])[0] - target[None]  # (T, N, 3)
+        for name, setting in SETTINGS.items():
+            out = target[None] + smooth(offsets, faces, *setting)
+            scores[name].append((float(pmd(out, gt)) * 1e4, float(normal_error_deg(out, gt, faces).mean()),
+                                 float(edge_distortion(out, gt, faces).mean())))
+    print(f"{checkpoint}, {split}, {SAMPLES} samples | PMD x 1e-4 | normals deg | edge distortion")
+    for name, rows in scores.items():
+        pmd_, normals, edges = np.mean(rows, axis=0)
+        print(f"{name:>12} | {pmd_:10.3f} | {normals:11.3f} | {edges:.3f}")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:3])

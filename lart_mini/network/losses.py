@@ -176,6 +176,35 @@ def pmd(pred: torch.Tensor, gt: torch.Tensor, reduction: str = "mean") -> torch.
     return per_mesh.mean() if reduction == "mean" else per_mesh
 
 
+def laplacian_coordinates(v: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
+    """Uniform Laplacian (differential) coordinates: delta_i = v_i - mean of v_i's mesh neighbours.
+
+    Args:
+        v: FloatTensor of shape (B, T, N, 3), any length unit.
+        faces: LongTensor of shape (F, 3) shared by the batch, or (B, F, 3) per sample.
+
+    Returns:
+        FloatTensor of shape (B, T, N, 3), in the unit of v (a vertex with no neighbour keeps itself).
+    """
+    if v.dim() != 4 or v.shape[-1] != 3:
+        raise ValueError(f"v must have shape (B, T, N, 3), got {tuple(v.shape)}")
+    B, T, N, _ = v.shape
+    if faces.dim() == 2:
+        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
+    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
+        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
+    # Directed edges of every face, both ways, with each sample's vertices offset into one
+    # flat index space: (B * F * 6,) sources and destinations.
+    offset = (torch.arange(B, device=faces.device) * N)[:, None, None]  # (B, 1, 1)
+    src, dst = (e.reshape(-1) for e in directed_edges(faces + offset))  # (B * F * 6,) each
+    degree = torch.zeros(B * N, dtype=v.dtype, device=v.device).index_add_(
+        0, src, torch.ones_like(src, dtype=v.dtype)).clamp_min(1)  # (B*N,)
+    flat = v.transpose(0, 1).reshape(T, B * N, 3)  # (T, B*N, 3)
+    neighbour_sum = torch.zeros_like(flat).index_add_(1, src, flat[:, dst])  # (T, B*N, 3)
+    d = flat - neighbour_sum / degree[None, :, None]
+    return d.reshape(T, B, N, 3).transpose(0, 1)
+
+
 def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor,
                    vertex_mask: torch.Tensor | None = None) -> torch.Tensor:
     """Squared error of the uniform Laplacian (differential) coordinates against ground truth.
@@ -201,24 +230,9 @@ def laplacian_loss(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor,
         raise ValueError(f"pred and gt must have one shape (B, T, N, 3), got {tuple(pred.shape)} "
                          f"and {tuple(gt.shape)}")
     B, T, N, _ = pred.shape
-    if faces.dim() == 2:
-        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
-    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
-        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
-    # Directed edges of every face, both ways, with each sample's vertices offset into one
-    # flat index space: (B * F * 6,) sources and destinations.
-    offset = (torch.arange(B, device=faces.device) * N)[:, None, None]  # (B, 1, 1)
-    src, dst = (e.reshape(-1) for e in directed_edges(faces + offset))  # (B * F * 6,) each
-    degree = torch.zeros(B * N, dtype=pred.dtype, device=pred.device).index_add_(
-        0, src, torch.ones_like(src, dtype=pred.dtype)).clamp_min(1)  # (B*N,)
-
-    def delta(v: torch.Tensor) -> torch.Tensor:  # (B, T, N, 3) -> (B, T, N, 3)
-        flat = v.transpose(0, 1).reshape(T, B * N, 3)  # (T, B*N, 3)
-        neighbour_sum = torch.zeros_like(flat).index_add_(1, src, flat[:, dst])  # (T, B*N, 3)
-        d = flat - neighbour_sum / degree[None, :, None]
-        return d.reshape(T, B, N, 3).transpose(0, 1)
-
-    error = (delta(pred) - delta(gt)).square()  # (B, T, N, 3)
+    # one pass over both: the mesh's edge index is built once
+    delta = laplacian_coordinates(torch.cat([pred, gt], dim=1), faces)  # (B, 2T, N, 3)
+    error = (delta[:, :T] - delta[:, T:]).square()  # (B, T, N, 3)
     if vertex_mask is None:
         return error.mean()
     if vertex_mask.shape != (B, N):
