@@ -9,9 +9,8 @@ from lart_mini import LART, LARTConfig
 from lart_mini.bench.experiments import memory_fit, run_bench
 from lart_mini.cli import main as cli
 from lart_mini.bench.flops import model_flops
+from lart_mini.bench.speed import MATMULS, transfer_matmul_flops
 from lart_mini.pipeline.inference import transfer
-
-MATMULS = ("aten::mm", "aten::addmm", "aten::bmm")
 
 
 def _profiled_matmul_flops(model, driving, target):
@@ -128,8 +127,12 @@ def test_bench_speed_reports_ratios_measured_in_one_run(tmp_path):
     result = run(tmp_path, frames=1, repeats=1, sizes=(1_000,), reference=1_500)
     assert [r["n2"] for r in result["lart"]] == [1_000, 1_500]  # the reference size is always timed
     ref = result["lart"][1]
-    assert result["speedup_vs_peer"] == result["npt_size_peer"]["ms_per_frame"] / ref["ms_per_frame"]
+    turns = result["in_turns"]
+    assert result["speedup_vs_peer"] == turns["ms_per_frame"]["peer"] / turns["ms_per_frame"]["lart"]
+    assert turns["rounds"] == 2 and result["gemm_gflops"] == turns["gemm_gflops"] > 0
+    assert all(v >= 1 for v in turns["spread"].values())
     assert ref["ms_per_1000_vs_reference"] == 1.0 and 0 < ref["gemm_share"] == ref["gflops"] / result["gemm_gflops"]
+    assert ref["executed_gflop_per_frame"] > 0 and ref["executed_gemm_share"] == ref["executed_gflops"] / result["gemm_gflops"]
     saved = json.loads((tmp_path / "bench-speed.json").read_text())
     assert saved["machine"]["cpu"] and saved["machine"]["threads"] >= 1
     assert f"x{result['speedup_vs_peer']:.1f} faster" in (tmp_path / "bench-speed.md").read_text()

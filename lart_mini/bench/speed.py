@@ -82,13 +82,35 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
                 else (_status_kib("VmHWM") or 0) / 1024 if reset else None)
         seconds = _median_time(lambda: transfer(model, driving, target), repeats, sync)
     T, N1 = driving.shape[:2]
-    # The useful arithmetic, each output frame counted once: what `transfer` now computes
-    # (only the temporal mixing, C numbers a frame, is repeated where windows overlap).
+    # The model's arithmetic from its layer sizes, each output frame counted once (only the
+    # temporal mixing, C numbers a frame, is repeated where windows overlap) ...
     flops = model_flops(model.config, N1, size, T)["total"]
+    # ... and what `transfer` really multiplies: less, since the decoder's first layer is
+    # applied to the attention's K values instead of N2 latents (`LART.decode_in_chunks`).
+    executed = transfer_matmul_flops(model, driving, target)
     return {"n2": size, "n1": N1, "frames": T, "ms_per_frame": seconds / T * 1000,
             "peak_mib": peak, "rss_before_mib": (rss_before or 0) / 1024 if not cuda else None,
             "memory": "CUDA allocator peak" if cuda else "process peak RSS (VmHWM)",
-            "gflop_per_frame": flops / T / 1e9, "gflops": flops / seconds / 1e9}
+            "gflop_per_frame": flops / T / 1e9, "gflops": flops / seconds / 1e9,
+            "executed_gflop_per_frame": executed / T / 1e9, "executed_gflops": executed / seconds / 1e9}
+
+
+MATMULS = ("aten::mm", "aten::addmm", "aten::bmm")
+
+
+def transfer_matmul_flops(model, driving: torch.Tensor, target: torch.Tensor) -> int:
+    """FLOPs of the matrix multiplies one `transfer(model, driving, target)` executes (torch.profiler).
+
+    Under the math attention backend, whose products the profiler sees (a fused kernel's
+    are invisible to it); the count does not depend on the backend.
+    """
+    from torch.nn.attention import SDPBackend, sdpa_kernel
+    from torch.profiler import ProfilerActivity, profile
+
+    with torch.inference_mode(), sdpa_kernel([SDPBackend.MATH]), \
+            profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
+        transfer(model, driving, target)
+    return int(sum(e.flops for e in prof.key_averages() if e.key in MATMULS))
 
 
 def measure_sizes(checkpoint: Path, inputs: Path, sizes, repeats: int) -> list[dict]:
@@ -145,16 +167,16 @@ def settings(model, driving: torch.Tensor, target: torch.Tensor, repeats: int, t
 
 
 def dominant_layers(model, driving: torch.Tensor, target: torch.Tensor) -> dict:
-    """Achieved GFLOP/s of the matrix multiplies (the dominant layers) from torch.profiler."""
+    """Where `transfer`'s time goes, and the achieved GFLOP/s of its matrix multiplies, from torch.profiler."""
     from torch.profiler import ProfilerActivity, profile
 
     with torch.inference_mode():
-        model(driving, target)
+        transfer(model, driving, target)
         with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
-            model(driving, target)
+            transfer(model, driving, target)
     events = prof.key_averages()
     total_us = sum(e.self_cpu_time_total for e in events)
-    mm = [e for e in events if e.key in ("aten::mm", "aten::addmm", "aten::bmm")]
+    mm = [e for e in events if e.key in MATMULS]
     mm_us = sum(e.self_cpu_time_total for e in mm)
     return {"matmul_gflop": sum(e.flops for e in mm) / 1e9, "matmul_time_share": mm_us / total_us,
             "matmul_gflops": sum(e.flops for e in mm) / (mm_us / 1e6) / 1e9 if mm_us else None,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import platform
+import statistics
 import time
 from pathlib import Path
 
@@ -26,10 +27,10 @@ from data_gen.atomic import atomic_open
 from data_gen.dataset import TripletConfig, make_triplet
 from lart_mini.network.config import LARTConfig
 from lart_mini.network.model import LART
-from lart_mini.pipeline.checkpoint import load_model, save_checkpoint
-from lart_mini.pipeline.inference import CHECKPOINTS, PRETRAINED
+from lart_mini.pipeline.checkpoint import load_model
+from lart_mini.pipeline.inference import CHECKPOINTS, PRETRAINED, transfer
 from . import speed as sp
-from .flops import matmul_rate
+from .flops import matmul_rate, model_flops
 from .report import _fmt
 
 SIZES = (6_890, 28_000, 100_000)
@@ -71,25 +72,32 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
     sizes = sorted(set(sizes) | {reference})
     out.mkdir(parents=True, exist_ok=True)
     inputs = speed_inputs(out / "speed_inputs.npz", frames)
-    peer_model = LART(npt_size_config())
-    peer_path = save_checkpoint(out / "npt_size_peer.pt", peer_model)
     start = time.perf_counter()
     lart = sp.measure_sizes(CHECKPOINTS / PRETRAINED, inputs, sizes, repeats)
-    peer = sp.measure_sizes(peer_path, inputs, [reference], repeats)[0]
-    gemm = matmul_rate()
     model, _ = load_model(CHECKPOINTS / PRETRAINED)
+    torch.manual_seed(0)
+    peer_model = LART(npt_size_config()).eval()
     data = np.load(inputs)
-    window = (torch.tensor(data["driving"][None, :3]), torch.tensor(sp.targets_of_size(data["target"], reference)[None]))
-    layers = sp.dominant_layers(model, *window)
+    driving = torch.tensor(data["driving"])                                          # (T, N1, 3)
+    target = torch.tensor(sp.targets_of_size(data["target"], reference))            # (N2, 3)
+    turns = in_turns({"lart": model, "peer": peer_model}, driving, target, rounds=repeats + 1)
+    gemm = turns["gemm_gflops"]
+    T, N1 = driving.shape[:2]
+    peer = {"n2": reference, "ms_per_frame": turns["ms_per_frame"]["peer"],
+            "gflop_per_frame": model_flops(peer_model.config, N1, reference, T)["total"] / T / 1e9,
+            "executed_gflop_per_frame": sp.transfer_matmul_flops(peer_model, driving, target) / T / 1e9,
+            "params_millions": sum(p.numel() for p in peer_model.parameters()) / 1e6}
+    layers = sp.dominant_layers(model, driving[None, :3], target[None])
     ref = next(r for r in lart if r["n2"] == reference)
     for r in lart:
         r["gemm_share"] = r["gflops"] / gemm
+        r["executed_gemm_share"] = r["executed_gflops"] / gemm
         r["ms_per_1000_vs_reference"] = (r["ms_per_frame"] / r["n2"]) / (ref["ms_per_frame"] / reference)
-    peer["params_millions"] = sum(p.numel() for p in peer_model.parameters()) / 1e6
     result = {"machine": {"cpu": cpu_model(), "threads": torch.get_num_threads(), "torch": torch.__version__,
                           "python": platform.python_version(), "device": "cpu"},
               "frames": frames, "repeats": repeats, "reference": reference, "gemm_gflops": gemm, "lart": lart, "npt_size_peer": peer,
-              "speedup_vs_peer": peer["ms_per_frame"] / ref["ms_per_frame"], "dominant_layers": layers,
+              "in_turns": turns, "speedup_vs_peer": turns["ms_per_frame"]["peer"] / turns["ms_per_frame"]["lart"],
+              "dominant_layers": layers,
               "memory_fit": _linear_fit(lart),
               "wall_s": time.perf_counter() - start}
     with atomic_open(out / "bench-speed.json") as fh:
@@ -97,8 +105,39 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
     with atomic_open(out / "bench-speed.md") as fh:
         fh.write(markdown(result).encode())
     inputs.unlink()
-    peer_path.unlink()
     return result
+
+
+def in_turns(models: dict, driving: torch.Tensor, target: torch.Tensor, rounds: int) -> dict:
+    """ms per frame of `transfer` for each model and the fp32 GEMM rate, measured in turns.
+
+    A shared machine's speed drifts (other tenants, clocks): on this repository's 2-core
+    EPYC the same bench gave the peer 546 and 787 ms per frame in two runs minutes apart.
+    Taking turns, `rounds` times, exposes every model and the GEMM probe to the same
+    conditions, so their ratios hold when the absolute times move. Medians over rounds.
+
+    Args:
+        models: name -> LART. driving: (T, N1, 3), target: (N2, 3), metres.
+
+    Returns:
+        {"ms_per_frame": {name: ms}, "gemm_gflops": GFLOP/s, "rounds": rounds,
+        "spread": {name: max / min of its rounds}}.
+    """
+    times = {name: [] for name in models}
+    gemm = []
+    T = driving.shape[0]
+    with torch.inference_mode():
+        for m in models.values():
+            transfer(m, driving, target)  # warm-up
+        for _ in range(rounds):
+            for name, m in models.items():
+                begin = time.perf_counter()
+                transfer(m, driving, target)
+                times[name].append((time.perf_counter() - begin) / T * 1000)
+            gemm.append(matmul_rate(repeats=3))
+    return {"ms_per_frame": {k: statistics.median(v) for k, v in times.items()},
+            "gemm_gflops": statistics.median(gemm), "rounds": rounds,
+            "spread": {k: max(v) / min(v) for k, v in times.items()}}
 
 
 def _linear_fit(rows: list[dict]) -> dict | None:
@@ -119,21 +158,32 @@ def markdown(r: dict) -> str:
              f"runs after a warm-up, each size in a fresh process; fp32 GEMM rate measured in the same run: "
              f"{r['gemm_gflops']:.0f} GFLOP/s.", "",
              f"| N2 | ms per frame | ms per frame per 1,000 N2, vs {r['reference']:,} | peak memory (MiB) "
-             "| useful GFLOP per frame | achieved GFLOP/s | of GEMM rate |", "|---|---|---|---|---|---|---|"]
+             "| model GFLOP per frame | its GFLOP/s | of GEMM rate | executed GFLOP per frame | its GFLOP/s "
+             "| of GEMM rate |", "|---|---|---|---|---|---|---|---|---|---|"]
     for row in r["lart"]:
         lines.append(f"| {row['n2']:,} | {row['ms_per_frame']:.1f} | x{row['ms_per_1000_vs_reference']:.2f} "
                      f"| {_fmt(row['peak_mib'], 0)} | {row['gflop_per_frame']:.2f} | {row['gflops']:.0f} "
-                     f"| {row['gemm_share']:.0%} |")
-    p = r["npt_size_peer"]
+                     f"| {row['gemm_share']:.0%} | {row['executed_gflop_per_frame']:.2f} "
+                     f"| {row['executed_gflops']:.0f} | {row['executed_gemm_share']:.0%} |")
+    lines += ["", "*Model GFLOP*: the matrix multiplies of the model's layers, each output frame once "
+              "(`bench.flops.model_flops`). *Executed*: what `transfer` multiplies (torch.profiler): the decoder's "
+              "first layer is applied to the attention's K values and to each frame's pose code instead of to "
+              "every vertex's latent, and the chunked encoder recomputes its narrow first layers."]
+    p, turns = r["npt_size_peer"], r["in_turns"]
+    spread = ", ".join(f"{k} x{v:.2f}" for k, v in turns["spread"].items())
     lines += ["", f"NPT-size per-frame peer ({p['params_millions']:.1f} M parameters, encoder 3-64-128-1024, "
-              f"decoder 1027 / 513 / 256) at N2 = {r['reference']:,}: {p['ms_per_frame']:.1f} ms per frame, "
-              f"{p['gflop_per_frame']:.1f} GFLOP per frame; **LART is x{r['speedup_vs_peer']:.1f} faster** in this run."]
+              f"decoder 1027 / 513 / 256) at N2 = {r['reference']:,}, through the same `transfer`: "
+              f"{p['gflop_per_frame']:.1f} GFLOP per frame by its layers ({p['executed_gflop_per_frame']:.1f} executed). "
+              f"Timed in turns with LART and the GEMM probe ({turns['rounds']} rounds, medians; slowest / fastest "
+              f"round: {spread}): peer {turns['ms_per_frame']['peer']:.1f} ms per frame, LART "
+              f"{turns['ms_per_frame']['lart']:.1f}; **LART is x{r['speedup_vs_peer']:.1f} faster** in this run. "
+              "The GEMM rate above is the median of those turns."]
     fit = r["memory_fit"]
     if fit:
         lines.append(f"\nPeak memory (process peak RSS) against N2, a straight line: {fit['a']:.0f} MiB + "
                      f"{fit['b'] * 1000:.1f} MiB per 1,000 vertices, within {fit['worst_miss']:.0%} at every size.")
     d = r["dominant_layers"]
-    lines += ["", f"Where the time goes (torch.profiler, one 3-frame window at N2 = {r['reference']:,}): matrix multiplies "
+    lines += ["", f"Where the time goes (torch.profiler, `transfer` of 3 frames at N2 = {r['reference']:,}): matrix multiplies "
               f"{d['matmul_time_share']:.0%} of the operator time at {d['matmul_gflops']:.0f} GFLOP/s "
               f"({d['matmul_gflops'] / r['gemm_gflops']:.0%} of the GEMM rate); largest operators: "
               + ", ".join(f"{k} {v:.0%}" for k, v in d["ops"].items()) + "."]

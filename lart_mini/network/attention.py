@@ -106,7 +106,8 @@ class CrossAttention(nn.Module):
         """Keep all driving vertices, or ``max_keys`` of them chosen by farthest point sampling.
 
         Args:
-            driving_features: FloatTensor of shape (B, T, N1, C).
+            driving_features: FloatTensor of shape (B, T, N1, C), or of any per-vertex width
+                (the coordinates themselves give the key vertices' positions).
             driving: FloatTensor of shape (B, T, N1, 3), the driving coordinates (metres).
 
         Returns:

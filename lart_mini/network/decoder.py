@@ -72,13 +72,22 @@ class SPAdaINDecoder(nn.Module):
         Returns:
             FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
         """
-        B, T, N2, C = z.shape
         xyz = target[:, None]  # (B, 1, N2, 3), broadcast over frames
         w = None if weights is None else weights[:, None]  # (B, 1, N2, 1)
-        x = torch.cat([z, xyz.expand(B, T, N2, 3)], dim=-1)  # (B, T, N2, C + 3)
+        x = self.inputs(z, xyz)  # (B, T, N2, C + 3)
         per_block = modulations if modulations is not None else [None] * len(self.blocks)
         for projection, block, mods in zip(self.projections, self.blocks, per_block):
             x = block(projection(x), xyz, w, mods)  # (B, T, N2, width)
+        return self.finish(x, xyz)
+
+    @staticmethod
+    def inputs(z: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+        """The first layer's input, NPT's [Z, xyz]: (B, T, N2, C + 3) from z (B, T, N2, C) and xyz (B, 1, N2, 3)."""
+        B, T, N2, _ = z.shape
+        return torch.cat([z, xyz.expand(B, T, N2, 3)], dim=-1)  # (B, T, N2, C + 3)
+
+    def finish(self, x: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+        """The head: the last block's output x (B, T, N2, width) -> coordinates (B, T, N2, 3), metres."""
         out = self.head(x)  # (B, T, N2, 3)
         if self.output == "offset":
             return xyz + out

@@ -47,7 +47,7 @@ def surface_weights(xyz: torch.Tensor, k: int = NEIGHBOURS) -> torch.Tensor:
     points = xyz.detach().reshape(-1, N, 3).cpu().double().numpy()
     out = np.empty(points.shape[:2])
     for i, p in enumerate(points):
-        dist, _ = cKDTree(p).query(p, k=k + 1)  # column 0 is the point itself
+        dist, _ = cKDTree(p).query(p, k=k + 1, workers=torch.get_num_threads())  # column 0 is the point itself
         out[i] = np.square(dist[:, 1:]).mean(axis=1)
     # Coincident points (spacing 0) would get no weight at all: floor at a tiny share.
     out = np.maximum(out, 1e-12 * out.max(axis=1, keepdims=True) + 1e-30)

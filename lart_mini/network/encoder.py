@@ -69,18 +69,32 @@ class VertexEncoder(nn.Module):
             nn.Linear(c_in, c_out, bias=False) for c_in, c_out in zip(sizes[:-1], sizes[1:])
         )
 
-    def forward(self, xyz: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
+    def forward(self, xyz: torch.Tensor, weights: torch.Tensor | None = None,
+                stats: list | None = None) -> torch.Tensor:
         """Encode vertices.
 
         Args:
             xyz: FloatTensor of shape (B, N, 3) or (B, T, N, 3), coordinates in metres.
             weights: None (plain vertex averages in the norms) or the vertices' surface
                 shares, FloatTensor of shape (B, N, 1) or (B, T, N, 1) (`density`).
+            stats: None, or every norm's (mean, 1 / std) over the whole mesh
+                (`streaming.encoder_statistics`): xyz may then be any of the mesh's
+                vertices, and weights is not read.
 
         Returns:
             FloatTensor of shape (B, N, C) or (B, T, N, C), non-negative features.
         """
+        if stats is not None:
+            mean, rstd = stats[-1]
+            return ((self.linear_output(xyz, stats, len(self.layers) - 1) - mean) * rstd).relu_()
         x = xyz
         for layer in self.layers:
             x = vertex_instance_norm(layer(x), weights=weights).relu_()  # (..., N, width); in place: the norm output is fresh
         return x
+
+    def linear_output(self, xyz: torch.Tensor, stats: list, depth: int) -> torch.Tensor:
+        """Layer `depth`'s Linear output (..., N, width), the norms before it taken from `stats`."""
+        x = xyz
+        for layer, (mean, rstd) in zip(self.layers[:depth], stats):
+            x = ((layer(x) - mean) * rstd).relu_()  # (..., N, width)
+        return self.layers[depth](x)

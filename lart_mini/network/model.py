@@ -29,6 +29,7 @@ from .decoder import SPAdaINDecoder
 from .density import surface_weights
 from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
+from .streaming import chunks, encoder_statistics, stream
 from .temporal import TemporalTransformer
 
 
@@ -118,7 +119,7 @@ class LART(nn.Module):
             prepared = prepared.subset(index)  # (B, S, ...)
         return self.latents(self.encode_frames(driving), prepared, frame_offset)
 
-    def encode_frames(self, driving: torch.Tensor) -> EncodedFrames:
+    def encode_frames(self, driving: torch.Tensor, chunk: int | None = None) -> EncodedFrames:
         """What depends on each driving frame alone: its pooled code and its attention keys and values.
 
         A sequence transferred in overlapping windows needs this once per frame, not once
@@ -126,25 +127,42 @@ class LART(nn.Module):
 
         Args:
             driving: FloatTensor of shape (B, T, N1, 3), metres.
+            chunk: None, or encode `chunk` vertices at a time (`streaming.encoder_statistics`):
+                the same result up to float rounding, with no (B, T, N1, C) tensor; the
+                features are then computed for the attention keys' vertices alone.
         """
-        features = self.encoder(driving, self.surface_weights(driving))  # (B, T, N1, C)
-        keys = values = None
-        if self.attention is not None:
-            keys, values = self.attention.keys_values(features, driving)  # (B, T, K, D), (B, T, K, C)
-        return EncodedFrames(features.amax(dim=2), keys, values)  # the max-pool of PoseCode
+        weights = self.surface_weights(driving)  # (B, T, N1, 1) or None
+        if chunk is None:
+            features = self.encoder(driving, weights)  # (B, T, N1, C)
+            keys = values = None
+            if self.attention is not None:
+                keys, values = self.attention.keys_values(features, driving)  # (B, T, K, D), (B, T, K, C)
+            return EncodedFrames(features.amax(dim=2), keys, values)  # the max-pool of PoseCode
+        stats, pooled = encoder_statistics(self.encoder, driving, weights, chunk, with_max=True)  # pooled (B, T, C)
+        if self.attention is None:
+            return EncodedFrames(pooled, None, None)
+        at_keys = self.attention.select_keys(driving, driving)  # (B, T, K, 3): the key vertices' coordinates
+        features = self.encoder(at_keys, stats=stats)  # (B, T, K, C)
+        return EncodedFrames(pooled, self.attention.to_k(features), self.attention.to_v(features))
 
-    def prepare_target(self, target: torch.Tensor, queries: bool = True) -> PreparedTarget:
+    def prepare_target(self, target: torch.Tensor, queries: bool = True, chunk: int | None = None) -> PreparedTarget:
         """What depends on the target alone, computed once for any number of frames and windows.
 
         Args:
             target: FloatTensor of shape (B, N2, 3), metres.
             queries: also encode the target for the attention's queries (decoding alone
                 does not need them).
+            chunk: None, or encode `chunk` vertices at a time (as `encode_frames`).
         """
         weights = self.surface_weights(target)  # (B, N2, 1) or None
         q = None
         if queries and self.attention is not None:
-            q = self.attention.to_q(self.encoder(target, weights))  # (B, N2, D)
+            if chunk is None:
+                q = self.attention.to_q(self.encoder(target, weights))  # (B, N2, D)
+            else:
+                stats, _ = encoder_statistics(self.encoder, target, weights, chunk)
+                q = torch.cat([self.attention.to_q(self.encoder(target[:, sl], stats=stats))
+                               for sl in chunks(target.shape[1], chunk)], dim=1)  # (B, N2, D)
         return PreparedTarget(target, weights, q, self.decoder.modulations(target))
 
     def window_codes(self, frames: EncodedFrames, frame_offset: int = 0) -> torch.Tensor:
@@ -165,6 +183,43 @@ class LART(nn.Module):
         if self.attention is None:
             return pose
         return self.attention.attend(target.queries, frames.keys, frames.values, pose)  # (B, T, N2, C)
+
+    def decode_in_chunks(self, frames: EncodedFrames, target: PreparedTarget, codes: torch.Tensor,
+                         chunk: int) -> torch.Tensor:
+        """`decode(latents(frames, target, codes=codes), ...)`, `chunk` target vertices at a time.
+
+        Z is worked out chunk by chunk and the decoder runs a pass per instance norm
+        (`streaming`), so no (B, T, N2, C) tensor exists: on a large target this keeps
+        the work in cache. Equal to the whole-mesh path up to float rounding.
+
+        The decoder's first Linear is applied to Z's parts before they are summed, since
+        it is linear: W [pose + gamma A V, xyz] + b = W_z pose + gamma A (V W_z^T) + W_xyz xyz + b,
+        A the attention weights. The pose code's term is then computed once per frame and
+        the values' once per key (K of them, not N2), and the per-vertex (C + 3)-wide
+        matrix product on Z disappears.
+
+        Args:
+            frames: the T frames' `encode_frames`. target: `prepare_target(target)`.
+            codes: FloatTensor of shape (B, T, C), the frames' pose codes.
+            chunk: target vertices per chunk.
+
+        Returns:
+            FloatTensor of shape (B, T, N2, 3), metres.
+        """
+        first = self.decoder.projections[0]
+        C = self.config.channels
+        w_z, w_xyz = first.weight[:, :C], first.weight[:, C:]  # (W, C), (W, 3)
+        pose = codes @ w_z.T  # (B, T, W): W_z times the pose code, once per frame
+        values = None if self.attention is None else frames.values @ w_z.T  # (B, T, K, W)
+
+        def first_layer(sl: slice) -> torch.Tensor:  # the first Linear's output on the chunk, (B, T, S, W)
+            base = pose[:, :, None] + torch.addmm(first.bias, target.xyz[:, sl].flatten(0, 1), w_xyz.T).view(
+                target.xyz.shape[0], 1, sl.stop - sl.start, -1)  # (B, T, S, W)
+            if self.attention is None:
+                return base
+            return self.attention.attend(target.queries[:, sl], frames.keys, values, base)
+
+        return stream(self.decoder, first_layer, target.xyz, target.weights, target.modulations, chunk)
 
     def decode(self, z: torch.Tensor, target: torch.Tensor, index: torch.Tensor | None = None,
                prepared: PreparedTarget | None = None) -> torch.Tensor:

@@ -46,7 +46,8 @@ class SPAdaIN(nn.Module):
         return 1 + self.gamma(xyz), self.beta(xyz)
 
     def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None,
-                modulation: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+                modulation: tuple[torch.Tensor, torch.Tensor] | None = None,
+                stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
         """Modulate x by the target coordinates.
 
         Args:
@@ -55,12 +56,18 @@ class SPAdaIN(nn.Module):
                 broadcast over the frames.
             weights: None, or the target vertices' surface shares (B, 1, N2, 1) for the norm.
             modulation: `modulation(xyz)` computed beforehand (a target decoded many times), or None.
+            stats: the norm's (mean, 1 / std), each (B, T, 1, C), worked out over the whole
+                mesh beforehand, or None to take them from x: x may then be a chunk of the
+                mesh's vertices (`streaming`), with xyz, weights and modulation the same chunk's.
 
         Returns:
             FloatTensor of shape (B, T, N2, C).
         """
         if self.normalize:
-            x = vertex_instance_norm(x, weights=weights)  # (B, T, N2, C)
+            if stats is None:
+                x = vertex_instance_norm(x, weights=weights)  # (B, T, N2, C)
+            else:
+                x = (x - stats[0]) * stats[1]  # (B, T, N2, C)
         scale, shift = modulation if modulation is not None else self.modulation(xyz)
         # addcmul: one pass over x instead of a multiply and an add (x is the large tensor)
         return torch.addcmul(shift, x, scale)  # (B, T, N2, C)
@@ -106,7 +113,28 @@ class SPAdaINResBlock(nn.Module):
             FloatTensor of shape (B, T, N2, C).
         """
         m1, m2, m_res = modulations if modulations is not None else (None, None, None)
-        main = self.conv1(self.norm1(x, xyz, weights, m1).relu_())  # (B, T, N2, C)
-        main = self.conv2(self.norm2(main, xyz, weights, m2).relu_())  # (B, T, N2, C)
-        shortcut = self.conv_res(self.norm_res(x, xyz, weights, m_res).relu_())  # (B, T, N2, C)
+        return self.second_half(x, self.first_half(x, xyz, weights, m1), xyz, weights, (m2, m_res))
+
+    def first_half(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None,
+                   modulation: tuple | None = None, stats: tuple | None = None) -> torch.Tensor:
+        """The main branch up to its second norm, conv1(ReLU(SPAdaIN(x))): (B, T, N2, C).
+
+        Split from `second_half` because norm2 needs statistics over the whole mesh of
+        what this returns (`streaming` decodes vertex chunks between the two). Arguments as
+        `forward`; `stats`: x's norm statistics (see `SPAdaIN.forward`).
+        """
+        return self.conv1(self.norm1(x, xyz, weights, modulation, stats).relu_())  # (B, T, N2, C)
+
+    def second_half(self, x: torch.Tensor, main: torch.Tensor, xyz: torch.Tensor,
+                    weights: torch.Tensor | None = None, modulations: tuple = (None, None),
+                    stats: tuple = (None, None)) -> torch.Tensor:
+        """The block's output from its input x and `first_half(x)`: (B, T, N2, C).
+
+        Args:
+            modulations: (norm2's, norm_res's) `modulation(xyz)`, or Nones.
+            stats: (main's, x's) norm statistics, or Nones (see `SPAdaIN.forward`).
+        """
+        m2, m_res = modulations
+        main = self.conv2(self.norm2(main, xyz, weights, m2, stats[0]).relu_())  # (B, T, N2, C)
+        shortcut = self.conv_res(self.norm_res(x, xyz, weights, m_res, stats[1]).relu_())  # (B, T, N2, C)
         return main.add_(shortcut)  # in place: a Linear's output is not needed by its backward

@@ -1,0 +1,158 @@
+"""Decoding in vertex chunks, with every instance norm's statistics still over the whole mesh.
+
+The decoder's activations are (B, T, N2, width) tensors. Past a few thousand target
+vertices each one is tens of megabytes: every layer then streams from main memory, and
+the C library hands blocks that large straight to the kernel (mmap), so each new tensor
+is paid again in page faults. On the 2-core Xeon a 28,000-vertex target cost 1.7x the
+6,890-vertex one per vertex, in the element-wise operators. Decoding `chunk` vertices at a
+time keeps the working set in cache and the blocks small enough to be reused.
+
+A norm needs its statistics over every vertex before any vertex can be normalised, so
+the decoder runs in passes, one per norm, each over all chunks: a pass writes one tensor
+of the narrower block widths and accumulates its statistics (Chan et al.'s pairwise merge
+of per-chunk means and sums of squares, as stable as the two-pass formula); the next pass
+reads it. Between norms every operation is per vertex, so chunks are independent there.
+The result equals `SPAdaINDecoder.forward` up to float rounding (sums in another order).
+
+Glossary: B batch, T frames, N2 target vertices, S vertices of a chunk, W a layer's width.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import torch
+
+from .encoder import IN_EPS
+
+
+def chunks(n: int, size: int) -> list[slice]:
+    """Consecutive slices of at most `size` covering range(n)."""
+    if size < 1:
+        raise ValueError(f"chunk size must be >= 1, got {size}")
+    return [slice(s, min(s + size, n)) for s in range(0, n, size)]
+
+
+class RunningStats:
+    """Weighted mean and variance over the vertex axis, fed chunk by chunk.
+
+    Matches `encoder.vertex_instance_norm`: weights are surface shares summing to 1 over
+    the whole mesh (or None: every vertex alike), the variance is the biased one.
+    """
+
+    def __init__(self) -> None:
+        self.total = self.mean = self.m2 = None  # each (B, T, 1, W) once fed (total: (B, 1, 1, 1) or a float)
+
+    def add(self, x: torch.Tensor, weights: torch.Tensor | None) -> None:
+        """Fold in a chunk x (B, T, S, W) with its weights (B, 1, S, 1) or None."""
+        if weights is None:
+            total = float(x.shape[-2])
+            mean = x.mean(dim=-2, keepdim=True)  # (B, T, 1, W)
+            m2 = (x - mean).square_().sum(dim=-2, keepdim=True)
+        else:
+            total = weights.sum(dim=-2, keepdim=True)  # (B, 1, 1, 1)
+            mean = (weights * x).sum(dim=-2, keepdim=True) / total
+            m2 = (weights * (x - mean).square_()).sum(dim=-2, keepdim=True)
+        if self.mean is None:
+            self.total, self.mean, self.m2 = total, mean, m2
+            return
+        merged = self.total + total
+        delta = mean - self.mean
+        self.mean = self.mean + delta * (total / merged)
+        self.m2 = self.m2 + m2 + delta.square() * (self.total * total / merged)
+        self.total = merged
+
+    def result(self, eps: float = IN_EPS) -> tuple[torch.Tensor, torch.Tensor]:
+        """(mean, 1 / sqrt(var + eps)), each (B, T, 1, W): what `SPAdaIN.forward` takes as stats."""
+        return self.mean, torch.rsqrt(self.m2 / self.total + eps)
+
+
+def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
+           weights: torch.Tensor | None, modulations: list, chunk: int) -> torch.Tensor:
+    """`decoder`'s output, decoding `chunk` target vertices at a time.
+
+    Args:
+        decoder: an `SPAdaINDecoder`.
+        first: chunk slice -> the first layer's output on those vertices,
+            `decoder.projections[0](decoder.inputs(Z, xyz))` of shape (B, T, S, W), worked
+            out per chunk (so no (B, T, N2, C) latent exists either; `LART.decode_in_chunks`).
+        xyz: FloatTensor of shape (B, N2, 3), target coordinates in metres.
+        weights: None, or the surface shares (B, N2, 1) of the whole mesh.
+        modulations: `decoder.modulations(xyz)`.
+        chunk: vertices per chunk.
+
+    Returns:
+        FloatTensor of shape (B, T, N2, 3), as `decoder(z, xyz, weights, modulations)`.
+    """
+    xyz4 = xyz[:, None]  # (B, 1, N2, 3)
+    w = None if weights is None else weights[:, None]  # (B, 1, N2, 1)
+    parts = chunks(xyz.shape[1], chunk)
+
+    def cut(mods, sl):  # a block's modulations restricted to the chunk's vertices (views)
+        return tuple(tuple(m[:, :, sl] for m in pair) for pair in mods)
+
+    def run(fn: Callable[[slice], torch.Tensor], stats: RunningStats | None = None) -> torch.Tensor:
+        """fn over every chunk into one (B, T, N2, W) tensor, feeding `stats` on the way."""
+        out = None
+        for sl in parts:
+            y = fn(sl)  # (B, T, S, W)
+            if out is None:
+                out = y.new_empty(*y.shape[:2], xyz.shape[1], y.shape[-1])
+            out[:, :, sl] = y
+            if stats is not None:
+                stats.add(y, None if w is None else w[:, :, sl])
+        return out
+
+    # `produce(sl)` gives the current block's input on a chunk; it grows per block until a
+    # norm forces a pass, then restarts from the tensor that pass wrote.
+    produce = first
+    for i, (block, mods) in enumerate(zip(decoder.blocks, modulations)):
+        if not block.norm1.normalize:  # no statistics needed: stays per vertex, fused
+            produce = (lambda sl, f=produce, b=block, m=mods:
+                       b(f(sl), xyz4[:, :, sl], None, cut(m, sl)))
+        else:
+            x_stats, main_stats = RunningStats(), RunningStats()
+            x = run(produce, x_stats)  # (B, T, N2, W): the block's input
+            sx = x_stats.result()
+            main = run(lambda sl, b=block, m=mods: b.first_half(x[:, :, sl], xyz4[:, :, sl], None, cut(m, sl)[0], sx),
+                       main_stats)
+            sm = main_stats.result()
+            produce = (lambda sl, b=block, m=mods, x=x, main=main, sx=sx, sm=sm:
+                       b.second_half(x[:, :, sl], main[:, :, sl], xyz4[:, :, sl], None, cut(m, sl)[1:], (sm, sx)))
+        if i + 1 < len(decoder.blocks):
+            produce = lambda sl, f=produce, p=decoder.projections[i + 1]: p(f(sl))  # noqa: E731
+    return run(lambda sl: decoder.finish(produce(sl), xyz4[:, :, sl]))
+
+
+def encoder_statistics(encoder, xyz: torch.Tensor, weights: torch.Tensor | None, chunk: int,
+                       with_max: bool = False) -> tuple[list, torch.Tensor | None]:
+    """Every norm's statistics of `encoder` over the whole mesh, `chunk` vertices at a time.
+
+    Nothing of width C is stored: layer l's pass recomputes the (narrower, cheaper) layers
+    before it on each chunk. With the statistics, `encoder(x, stats=...)` gives the
+    features of any vertices x alone (the queries of the target, a frame's attention keys).
+
+    Args:
+        encoder: a `VertexEncoder`.
+        xyz: FloatTensor of shape (..., N, 3), metres. weights: (..., N, 1) or None.
+        with_max: also return the max over vertices of the features (the pose code's
+            max-pool): the norm and ReLU are non-decreasing, so it is the norm and ReLU of
+            the last Linear's max, exactly.
+
+    Returns:
+        ([(mean, 1 / std) per layer, each (..., 1, W)], the max (..., C) or None).
+    """
+    parts = chunks(xyz.shape[-2], chunk)
+    stats, peak = [], None
+    for depth in range(len(encoder.layers)):
+        acc = RunningStats()
+        for sl in parts:
+            y = encoder.linear_output(xyz[..., sl, :], stats, depth)  # (..., S, W)
+            acc.add(y, None if weights is None else weights[..., sl, :])
+            if with_max and depth == len(encoder.layers) - 1:
+                top = y.amax(dim=-2)  # (..., C)
+                peak = top if peak is None else torch.maximum(peak, top)
+        stats.append(acc.result())
+    if peak is not None:
+        mean, rstd = stats[-1]
+        peak = ((peak - mean[..., 0, :]) * rstd[..., 0, :]).relu_()  # (..., C)
+    return stats, peak
