@@ -3,9 +3,10 @@
 The decoder's activations are (B, T, N2, width) tensors. Past a few thousand target
 vertices each one is tens of megabytes: every layer then streams from main memory, and
 the C library hands blocks that large straight to the kernel (mmap), so each new tensor
-is paid again in page faults. On the 2-core Xeon a 28,000-vertex target cost 1.7x the
-6,890-vertex one per vertex, in the element-wise operators. Decoding `chunk` vertices at a
-time keeps the working set in cache and the blocks small enough to be reused.
+is paid again in page faults. Computed whole, a 28,000- and a 100,000-vertex target cost
+x1.36 and x1.53 the 6,890-vertex one per vertex on the 2-core Xeon (x1.31 and x1.32 on the
+2-core EPYC), the excess in the element-wise operators. Decoding `chunk` vertices at a time
+keeps the working set in cache and the blocks small enough to be reused.
 
 A norm needs its statistics over every vertex before any vertex can be normalised, so
 the decoder runs in passes, one per norm, each over all chunks: a pass writes one tensor
