@@ -51,15 +51,20 @@ def targets_of_size(target: np.ndarray, size: int) -> np.ndarray:
     return target[idx]
 
 
+def time_once(fn, sync=None) -> float:
+    """Seconds one call of `fn` takes; `sync` (e.g. torch.cuda.synchronize) runs on both
+    sides so queued GPU work is counted where it belongs."""
+    if sync is not None:
+        sync()
+    start = time.perf_counter()
+    fn()
+    if sync is not None:
+        sync()
+    return time.perf_counter() - start
+
+
 def _median_time(fn, repeats: int, sync) -> float:
-    times = []
-    for _ in range(repeats):
-        sync()
-        start = time.perf_counter()
-        fn()
-        sync()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return statistics.median(time_once(fn, sync) for _ in range(repeats))
 
 
 def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads: int) -> dict:
@@ -71,13 +76,12 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
     driving = torch.tensor(data["driving"])                        # (T, N1, 3)
     target = torch.tensor(targets_of_size(data["target"], size))   # (N2, 3)
     cuda = device.type == "cuda"
-    sync = torch.cuda.synchronize if cuda else (lambda: None)
+    sync = torch.cuda.synchronize if cuda else None
     if cuda:
         torch.cuda.reset_peak_memory_stats()
     rss_before, reset = _status_kib("VmRSS"), _reset_peak_rss()
     with torch.inference_mode():
-        transfer(model, driving, target)  # the first run: warm-up, and the memory peak
-        sync()
+        time_once(lambda: transfer(model, driving, target), sync)  # warm-up, and the memory peak
         peak = (torch.cuda.max_memory_allocated() / 2**20 if cuda
                 else (_status_kib("VmHWM") or 0) / 1024 if reset else None)
         seconds = _median_time(lambda: transfer(model, driving, target), repeats, sync)
@@ -86,7 +90,7 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
     # temporal mixing, C numbers a frame, is repeated where windows overlap) ...
     flops = model_flops(model.config, N1, size, T)["total"]
     # ... and what `transfer` really multiplies: less, since the decoder's first layer is
-    # applied to the attention's K values instead of N2 latents (`LART.decode_in_chunks`).
+    # applied to the attention's K values instead of N2 latents (`streaming.decode_folded`).
     executed = transfer_matmul_flops(model, driving, target)
     return {"n2": size, "n1": N1, "frames": T, "ms_per_frame": seconds / T * 1000,
             "peak_mib": peak, "rss_before_mib": (rss_before or 0) / 1024 if not cuda else None,
@@ -128,7 +132,7 @@ def measure_sizes(checkpoint: Path, inputs: Path, sizes, repeats: int) -> list[d
 
 def _window_ms(model, driving, target, repeats: int, grad_mode=torch.inference_mode) -> float:
     """ms per frame of one forward pass over a (1, T, N1, 3) window."""
-    sync = torch.cuda.synchronize if driving.is_cuda else (lambda: None)
+    sync = torch.cuda.synchronize if driving.is_cuda else None
     with grad_mode():
         model(driving, target)
         return _median_time(lambda: model(driving, target), repeats, sync) / driving.shape[1] * 1000

@@ -18,6 +18,7 @@ import json
 import platform
 import statistics
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -131,9 +132,7 @@ def in_turns(models: dict, driving: torch.Tensor, target: torch.Tensor, rounds: 
             transfer(m, driving, target)  # warm-up
         for _ in range(rounds):
             for name, m in models.items():
-                begin = time.perf_counter()
-                transfer(m, driving, target)
-                times[name].append((time.perf_counter() - begin) / T * 1000)
+                times[name].append(sp.time_once(partial(transfer, m, driving, target)) / T * 1000)
             gemm.append(matmul_rate(repeats=3))
     return {"ms_per_frame": {k: statistics.median(v) for k, v in times.items()},
             "gemm_gflops": statistics.median(gemm), "rounds": rounds,

@@ -29,7 +29,7 @@ from .decoder import SPAdaINDecoder
 from .density import surface_weights
 from .encoder import VertexEncoder
 from .positional import PoseCode, expand_to_target
-from .streaming import chunks, encoder_statistics, stream
+from .streaming import chunks, decode_folded, encoder_statistics
 from .temporal import TemporalTransformer
 
 
@@ -186,17 +186,8 @@ class LART(nn.Module):
 
     def decode_in_chunks(self, frames: EncodedFrames, target: PreparedTarget, codes: torch.Tensor,
                          chunk: int) -> torch.Tensor:
-        """`decode(latents(frames, target, codes=codes), ...)`, `chunk` target vertices at a time.
-
-        Z is worked out chunk by chunk and the decoder runs a pass per instance norm
-        (`streaming`), so no (B, T, N2, C) tensor exists: on a large target this keeps
-        the work in cache. Equal to the whole-mesh path up to float rounding.
-
-        The decoder's first Linear is applied to Z's parts before they are summed, since
-        it is linear: W [pose + gamma A V, xyz] + b = W_z pose + gamma A (V W_z^T) + W_xyz xyz + b,
-        A the attention weights. The pose code's term is then computed once per frame and
-        the values' once per key (K of them, not N2), and the per-vertex (C + 3)-wide
-        matrix product on Z disappears.
+        """`decode(latents(frames, target, codes=codes), ...)`, `chunk` target vertices at a
+        time, with the decoder's first Linear folded into the attention (`streaming.decode_folded`).
 
         Args:
             frames: the T frames' `encode_frames`. target: `prepare_target(target)`.
@@ -206,20 +197,7 @@ class LART(nn.Module):
         Returns:
             FloatTensor of shape (B, T, N2, 3), metres.
         """
-        first = self.decoder.projections[0]
-        C = self.config.channels
-        w_z, w_xyz = first.weight[:, :C], first.weight[:, C:]  # (W, C), (W, 3)
-        pose = codes @ w_z.T  # (B, T, W): W_z times the pose code, once per frame
-        values = None if self.attention is None else frames.values @ w_z.T  # (B, T, K, W)
-
-        def first_layer(sl: slice) -> torch.Tensor:  # the first Linear's output on the chunk, (B, T, S, W)
-            base = pose[:, :, None] + torch.addmm(first.bias, target.xyz[:, sl].flatten(0, 1), w_xyz.T).view(
-                target.xyz.shape[0], 1, sl.stop - sl.start, -1)  # (B, T, S, W)
-            if self.attention is None:
-                return base
-            return self.attention.attend(target.queries[:, sl], frames.keys, values, base)
-
-        return stream(self.decoder, first_layer, target.xyz, target.weights, target.modulations, chunk)
+        return decode_folded(self.decoder, self.attention, frames, target, codes, chunk)
 
     def decode(self, z: torch.Tensor, target: torch.Tensor, index: torch.Tensor | None = None,
                prepared: PreparedTarget | None = None) -> torch.Tensor:

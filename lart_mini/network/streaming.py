@@ -75,7 +75,7 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
         decoder: an `SPAdaINDecoder`.
         first: chunk slice -> the first layer's output on those vertices,
             `decoder.projections[0](decoder.inputs(Z, xyz))` of shape (B, T, S, W), worked
-            out per chunk (so no (B, T, N2, C) latent exists either; `LART.decode_in_chunks`).
+            out per chunk (so no (B, T, N2, C) latent exists either; `decode_folded`).
         xyz: FloatTensor of shape (B, N2, 3), target coordinates in metres.
         weights: None, or the surface shares (B, N2, 1) of the whole mesh.
         modulations: `decoder.modulations(xyz)`.
@@ -122,6 +122,45 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
         if i + 1 < len(decoder.blocks):
             produce = lambda sl, f=produce, p=decoder.projections[i + 1]: p(f(sl))  # noqa: E731
     return run(lambda sl: decoder.finish(produce(sl), xyz4[:, :, sl]))
+
+
+def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk: int) -> torch.Tensor:
+    """The decoder's output on Z = pose code + gamma * attention, `chunk` target vertices at a time.
+
+    Z is worked out chunk by chunk and `stream` runs a pass per instance norm, so no
+    (B, T, N2, C) tensor exists. The decoder's first Linear is applied to Z's parts before
+    they are summed, since it is linear:
+    W [pose + gamma A V, xyz] + b = W_z pose + gamma A (V W_z^T) + W_xyz xyz + b,
+    A the attention weights. The pose code's term is then computed once per frame and the
+    values' once per key (K of them, not N2), and the per-vertex (C + 3)-wide matrix
+    product on Z disappears. Equal to `LART.decode(LART.latents(...))` up to float rounding.
+
+    Args:
+        decoder: an `SPAdaINDecoder`. attention: a `CrossAttention`, or None (NPT-style:
+            Z is the pose code alone).
+        frames: `EncodedFrames` of T frames (keys (B, T, K, D), values (B, T, K, C)).
+        target: `PreparedTarget` with queries (B, N2, D), xyz (B, N2, 3), weights, modulations.
+        codes: FloatTensor of shape (B, T, C), the frames' pose codes.
+        chunk: target vertices per chunk.
+
+    Returns:
+        FloatTensor of shape (B, T, N2, 3), metres.
+    """
+    first = decoder.projections[0]
+    C = codes.shape[-1]
+    w_z, w_xyz = first.weight[:, :C], first.weight[:, C:]  # (W, C), (W, 3)
+    pose = codes @ w_z.T  # (B, T, W): W_z times the pose code, once per frame
+    values = None if attention is None else frames.values @ w_z.T  # (B, T, K, W)
+    B = target.xyz.shape[0]
+
+    def first_layer(sl: slice) -> torch.Tensor:  # the first Linear's output on the chunk, (B, T, S, W)
+        base = pose[:, :, None] + torch.addmm(first.bias, target.xyz[:, sl].flatten(0, 1), w_xyz.T).view(
+            B, 1, sl.stop - sl.start, -1)  # (B, T, S, W)
+        if attention is None:
+            return base
+        return attention.attend(target.queries[:, sl], frames.keys, values, base)
+
+    return stream(decoder, first_layer, target.xyz, target.weights, target.modulations, chunk)
 
 
 def encoder_statistics(encoder, xyz: torch.Tensor, weights: torch.Tensor | None, chunk: int,
