@@ -170,9 +170,14 @@ def test_evaluate_reports_each_family_and_bodies_that_are_not_the_template():
     assert sum(v["samples"] for v in fams.values()) == 4 and set(fams) <= {"kick", "bow", "jump"}
     # the split's mean is the sample-weighted mean of its families'
     assert scored["pmd"] == pytest.approx(sum(v["pmd"] * v["samples"] for v in fams.values()) / 4, rel=1e-6)
+    # and of its targets at rest and posed, which split the same samples another way
+    targets = scored["targets"]
+    assert set(targets) <= {"target at rest", "target posed"} and sum(v["samples"] for v in targets.values()) == 4
+    assert scored["pmd"] == pytest.approx(sum(v["pmd"] * v["samples"] for v in targets.values()) / 4, rel=1e-6)
     bodies = evaluate_bodies(None, samples=1, variants=("uniform_subdivision", "out_of_range"))
     # PMD on a uniformly subdivided body is taken on its original vertices: the same no-motion error
     assert bodies["uniform_subdivision"]["no_motion_pmd"] == pytest.approx(bodies["original"]["no_motion_pmd"], rel=1e-5)
     assert bodies["out_of_range"]["no_motion_pmd"] != pytest.approx(bodies["original"]["no_motion_pmd"], rel=1e-3)
     text = report({"results": [scored], "bodies": evaluate_bodies(_tiny_model(), samples=1, variants=("decimated",))})
     assert "| unseen | 4 |" in text and "| decimated | 1 |" in text
+    assert any(f"| unseen: {name} | {v['samples']} |" in text for name, v in targets.items())

@@ -71,7 +71,9 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         in m^2, a 95% bootstrap interval of the mean over samples), "normal_error_deg"
         and "edge_distortion". Surface metrics are means over frames, then samples.
         "families" holds the same per motion family, each with its own interval (wide where
-        a family has few samples: the split's families share its `samples`).
+        a family has few samples: the split's families share its `samples`); "targets" the
+        same for targets at rest and targets in a pose of their own (half each; a posed
+        target is harder: the model must undo the target's pose as well as apply the driving one).
     """
     ds = TripletDataset(TripletConfig(
         split=split, frames=frames, driving_resolution=resolution,
@@ -94,13 +96,18 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         for b, (trip, it) in enumerate(zip(trips, items)):
             # faces differ per sample (re-indexed to each sample's shuffled vertex order)
             rows.append({"family": trip.info["family"],
+                         "target": "target at rest" if trip.info["target_at_rest"] else "target posed",
                          **_scores(None if pred is None else pred[b], target[b], gt[b], it["target_faces"].to(device))})
     out = {"split": split, "samples": samples, **_summary(rows, model is not None)}
-    families = sorted({r["family"] for r in rows})
-    out["families"] = {f: {"samples": sum(r["family"] == f for r in rows),
-                           **_summary([r for r in rows if r["family"] == f], model is not None)}
-                       for f in families}
+    out["families"] = _groups(rows, "family", model is not None)
+    out["targets"] = _groups(rows, "target", model is not None)
     return out
+
+
+def _groups(rows: list[dict], key: str, with_model: bool) -> dict:
+    """{value of rows' `key`: {"samples", **_summary of those rows}}, values sorted."""
+    return {v: {"samples": sum(r[key] == v for r in rows), **_summary([r for r in rows if r[key] == v], with_model)}
+            for v in sorted({r[key] for r in rows})}
 
 
 def _scores(pred, target, gt, faces, keep=None) -> dict:
@@ -191,6 +198,7 @@ def report(evaluation: dict) -> str:
     for r in evaluation["results"]:
         rows.append(line(r["split"], r))
         rows += [line(f"{r['split']}: {f}", v) for f, v in r.get("families", {}).items()]
+        rows += [line(f"{r['split']}: {f}", v) for f, v in r.get("targets", {}).items()]
     if "seen_smpl" in evaluation:
         rows.append(line("seen, 6,890-vertex target", evaluation["seen_smpl"]))
     if "bodies" in evaluation:
