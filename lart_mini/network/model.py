@@ -28,13 +28,10 @@ from .config import LARTConfig
 from .decoder import SPAdaINDecoder
 from .density import surface_weights
 from .encoder import VertexEncoder
+from .inputs import check_frame, check_inputs, shape_str
 from .positional import PoseCode, expand_to_target
 from .streaming import chunks, decode_folded, encoder_statistics
 from .temporal import TemporalTransformer
-
-
-def _shape_str(x: torch.Tensor) -> str:
-    return str(tuple(x.shape))
 
 
 class LART(nn.Module):
@@ -62,32 +59,8 @@ class LART(nn.Module):
         self.decoder = SPAdaINDecoder(C, config.decoder_channels, config.output)
 
     def check_inputs(self, driving: torch.Tensor, target: torch.Tensor, frame_offset: int = 0) -> None:
-        """Raise InputError naming what is wrong with a forward pass's inputs (nothing when right).
-
-        The one place the model's input contract lives, so `transfer` and training check
-        what `forward` checks. driving: (B, T, N1, 3); target: (B, N2, 3); both finite
-        floating point with one B; frame_offset: the window's first frame, within the
-        temporal embedding's max_frames when the model has one.
-        """
-        if driving.dim() != 4 or driving.shape[-1] != 3:
-            raise InputError(f"driving must have shape (B, T, N1, 3), got {_shape_str(driving)}")
-        if target.dim() != 3 or target.shape[-1] != 3:
-            raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
-        if driving.shape[0] != target.shape[0]:
-            raise InputError(f"driving and target must have the same batch size B, got "
-                             f"{_shape_str(driving)} and {_shape_str(target)}")
-        if 0 in driving.shape or 0 in target.shape:
-            raise InputError(f"empty input: driving {_shape_str(driving)}, "
-                             f"target {_shape_str(target)}")
-        if not (driving.is_floating_point() and target.is_floating_point()):
-            raise InputError("driving and target must be floating point tensors")
-        for name, x in (("driving", driving), ("target", target)):
-            if not torch.isfinite(x).all():
-                raise InputError(f"{name} holds NaN or inf coordinates")
-        T = driving.shape[1]
-        if self.config.temporal_embedding and not 0 <= frame_offset <= self.config.max_frames - T:
-            raise InputError(f"frame_offset + T must be within max_frames="
-                             f"{self.config.max_frames}, got frame_offset={frame_offset}, T={T}")
+        """Raise InputError naming what is wrong with a forward pass's inputs (`inputs.check_inputs`)."""
+        check_inputs(self.config, driving, target, frame_offset)
 
     def surface_weights(self, xyz: torch.Tensor) -> torch.Tensor | None:
         """Weights of the instance norms' statistics: (..., N, 1) surface shares, or None (vertex means).
@@ -220,7 +193,7 @@ class LART(nn.Module):
         """
         C = self.config.channels
         if target.dim() != 3 or target.shape[-1] != 3:
-            raise InputError(f"target must have shape (B, N2, 3), got {_shape_str(target)}")
+            raise InputError(f"target must have shape (B, N2, 3), got {shape_str(target)}")
         if prepared is None:
             prepared = self.prepare_target(target, queries=False)
             if index is not None:
@@ -228,7 +201,7 @@ class LART(nn.Module):
         B, N2 = prepared.xyz.shape[:2]
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
             raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
-                             f"got {_shape_str(z)}")
+                             f"got {shape_str(z)}")
         return self.decoder(z, prepared.xyz, prepared.weights, prepared.modulations)
 
     def forward(self, driving: torch.Tensor, target: torch.Tensor,
@@ -264,7 +237,7 @@ class LART(nn.Module):
         Returns:
             FloatTensor of shape (B, N2, N1); rows sum to 1.
         """
-        self._check_frame("correspondence", driving_frame, target)
+        check_frame(self.config, "correspondence", driving_frame, target)
         return self.attention.weights(self.encoder(target, self.surface_weights(target)),
                                       self.encoder(driving_frame, self.surface_weights(driving_frame)))
 
@@ -284,7 +257,7 @@ class LART(nn.Module):
             LongTensor of shape (B, K), the driving vertex behind each key;
             K = min(N1, max_keys).
         """
-        self._check_frame("key_correspondence", driving_frame, target)
+        check_frame(self.config, "key_correspondence", driving_frame, target)
         B, N1, _ = driving_frame.shape
         keys = self.attention.key_indices(driving_frame)  # (B, K), or None for every vertex
         if keys is None:
@@ -292,11 +265,3 @@ class LART(nn.Module):
         features = self.encoder(driving_frame, self.surface_weights(driving_frame))  # (B, N1, C)
         chosen = features.gather(1, keys[..., None].expand(-1, -1, features.shape[-1]))  # (B, K, C)
         return self.attention.weights(self.encoder(target, self.surface_weights(target)), chosen), keys
-
-    def _check_frame(self, method: str, driving_frame: torch.Tensor, target: torch.Tensor) -> None:
-        """The correspondence methods' inputs: a model with attention, one (B, N1, 3) frame, a target."""
-        if self.attention is None:
-            raise InputError(f"{method} needs config.use_attention=True")
-        if driving_frame.dim() != 3 or driving_frame.shape[-1] != 3:
-            raise InputError(f"driving_frame must have shape (B, N1, 3), got {_shape_str(driving_frame)}")
-        self.check_inputs(driving_frame[:, None], target, 0)
