@@ -13,6 +13,7 @@ import statistics
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -80,11 +81,12 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
     if cuda:
         torch.cuda.reset_peak_memory_stats()
     rss_before, reset = _status_kib("VmRSS"), _reset_peak_rss()
+    run = partial(transfer, model, driving, target)
     with torch.inference_mode():
-        time_once(lambda: transfer(model, driving, target), sync)  # warm-up, and the memory peak
+        time_once(run, sync)  # warm-up, and the memory peak
         peak = (torch.cuda.max_memory_allocated() / 2**20 if cuda
                 else (_status_kib("VmHWM") or 0) / 1024 if reset else None)
-        seconds = _median_time(lambda: transfer(model, driving, target), repeats, sync)
+        seconds = _median_time(run, repeats, sync)
     T, N1 = driving.shape[:2]
     # The model's arithmetic from its layer sizes, each output frame counted once (only the
     # temporal mixing, C numbers a frame, is repeated where windows overlap) ...
