@@ -22,13 +22,14 @@ import torch
 from torch import nn
 
 from lart_mini.meshes.validate import InputError
+from . import correspondence
 from .attention import CrossAttention
 from .cache import EncodedFrames, PreparedTarget
 from .config import LARTConfig
 from .decoder import SPAdaINDecoder
 from .density import surface_weights
 from .encoder import VertexEncoder
-from .inputs import check_frame, check_inputs, shape_str
+from .inputs import check_inputs, shape_str
 from .positional import PoseCode, expand_to_target
 from .streaming import chunks, decode_folded, encoder_statistics
 from .temporal import TemporalTransformer
@@ -222,46 +223,10 @@ class LART(nn.Module):
         prepared = self.prepare_target(target)  # once for encoding and decoding
         return self.decode(self.latents(self.encode_frames(driving), prepared, frame_offset), target, prepared=prepared)
 
-    @torch.no_grad()
     def correspondence(self, driving_frame: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        """Soft correspondence of one driving frame, for SMALL meshes (notebooks).
+        """(B, N2, N1) attention over every driving vertex of one frame, SMALL meshes (`correspondence.correspondence`)."""
+        return correspondence.correspondence(self, driving_frame, target)
 
-        Row n is the attention distribution of target vertex n over all driving vertices
-        (no ``max_keys`` subsample, so it is what ``forward`` uses only when N1 <= max_keys;
-        `key_correspondence` gives the one it uses always).
-
-        Args:
-            driving_frame: FloatTensor of shape (B, N1, 3), metres.
-            target: FloatTensor of shape (B, N2, 3), metres.
-
-        Returns:
-            FloatTensor of shape (B, N2, N1); rows sum to 1.
-        """
-        check_frame(self.config, "correspondence", driving_frame, target)
-        return self.attention.weights(self.encoder(target, self.surface_weights(target)),
-                                      self.encoder(driving_frame, self.surface_weights(driving_frame)))
-
-    @torch.no_grad()
     def key_correspondence(self, driving_frame: torch.Tensor, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """The soft correspondence `forward` really computes: over the frame's attention keys.
-
-        Above ``max_keys`` driving vertices the keys are the farthest-point subsample
-        (`CrossAttention.select_keys`); at or below it, every driving vertex.
-
-        Args:
-            driving_frame: FloatTensor of shape (B, N1, 3), metres.
-            target: FloatTensor of shape (B, N2, 3), metres.
-
-        Returns:
-            (weights, keys): FloatTensor of shape (B, N2, K), rows summing to 1, and
-            LongTensor of shape (B, K), the driving vertex behind each key;
-            K = min(N1, max_keys).
-        """
-        check_frame(self.config, "key_correspondence", driving_frame, target)
-        B, N1, _ = driving_frame.shape
-        keys = self.attention.key_indices(driving_frame)  # (B, K), or None for every vertex
-        if keys is None:
-            keys = torch.arange(N1, device=driving_frame.device).expand(B, N1)
-        features = self.encoder(driving_frame, self.surface_weights(driving_frame))  # (B, N1, C)
-        chosen = features.gather(1, keys[..., None].expand(-1, -1, features.shape[-1]))  # (B, K, C)
-        return self.attention.weights(self.encoder(target, self.surface_weights(target)), chosen), keys
+        """((B, N2, K) attention, (B, K) key vertices) that `forward` computes (`correspondence.key_correspondence`)."""
+        return correspondence.key_correspondence(self, driving_frame, target)
