@@ -1,6 +1,6 @@
 """The soft correspondence a trained LART has learned, read out of its cross-attention.
 
-LART is never given a correspondence (paper sec. 3.2): row n of the attention weights is
+LART is never given a correspondence: row n of the attention weights is
 target vertex n's distribution over driving vertices, and that is one. These read-outs
 serve the notebooks and tests; `LART.forward` does not call them.
 
