@@ -18,6 +18,11 @@ if TYPE_CHECKING:  # model.py imports this module; the type is for the signature
     from .model import LART
 
 
+def _features(model: LART, xyz: torch.Tensor) -> torch.Tensor:
+    """(B, N, C) per-vertex encoder features of one mesh (B, N, 3), its norms surface-weighted as in `forward`."""
+    return model.encoder(xyz, model.surface_weights(xyz))
+
+
 @torch.no_grad()
 def correspondence(model: LART, driving_frame: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     """Soft correspondence of one driving frame over ALL its vertices, for SMALL meshes.
@@ -34,8 +39,7 @@ def correspondence(model: LART, driving_frame: torch.Tensor, target: torch.Tenso
         FloatTensor of shape (B, N2, N1); rows sum to 1.
     """
     check_frame(model.config, "correspondence", driving_frame, target)
-    return model.attention.weights(model.encoder(target, model.surface_weights(target)),
-                                   model.encoder(driving_frame, model.surface_weights(driving_frame)))
+    return model.attention.weights(_features(model, target), _features(model, driving_frame))
 
 
 @torch.no_grad()
@@ -61,6 +65,6 @@ def key_correspondence(model: LART, driving_frame: torch.Tensor,
     keys = model.attention.key_indices(driving_frame)  # (B, K), or None for every vertex
     if keys is None:
         keys = torch.arange(N1, device=driving_frame.device).expand(B, N1)
-    features = model.encoder(driving_frame, model.surface_weights(driving_frame))  # (B, N1, C)
+    features = _features(model, driving_frame)  # (B, N1, C)
     chosen = features.gather(1, keys[..., None].expand(-1, -1, features.shape[-1]))  # (B, K, C)
-    return model.attention.weights(model.encoder(target, model.surface_weights(target)), chosen), keys
+    return model.attention.weights(_features(model, target), chosen), keys
