@@ -40,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--device", default=None, help="auto (default), cpu or cuda")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.add_argument("--threads", type=int, default=0, help="torch CPU threads (0: torch's default)")
+    t.add_argument("--data-workers", type=int, default=0,
+                   help="processes making the batches ahead of the model (0: none); same batches, same weights")
     t.set_defaults(func=commands.train)
 
     e = sub.add_parser("evaluate", help="PMD x 1e-4 on the seen and unseen splits vs the no-motion baseline")

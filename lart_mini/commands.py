@@ -54,7 +54,10 @@ def train(args) -> int:
         train_config = replace(train_config, steps=args.steps)
     if args.device is not None:
         train_config = replace(train_config, device=args.device)
-    ckpt = train(model_config, train_config, args.out, resume=args.resume, progress=not args.quiet)
+    if args.data_workers < 0:
+        raise InputError(f"--data-workers must be >= 0, got {args.data_workers}")
+    ckpt = train(model_config, train_config, args.out, resume=args.resume, progress=not args.quiet,
+                 data_workers=args.data_workers)
     print(f"wrote {ckpt}")
     return 0
 

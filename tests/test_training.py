@@ -107,7 +107,21 @@ def test_resume_ends_with_the_same_weights_as_an_uninterrupted_run(tmp_path, dec
     assert "metric" in (mid / "log.jsonl").read_text()  # phase 2 ran
 
 
-def _train_until(mc, tc, out, stop_after):
+def test_data_workers_train_the_same_weights_and_a_resume_may_change_their_number(tmp_path):
+    # the batches are a pure function of the step, so where they are made changes nothing
+    mc, tc = LARTConfig(**TINY), _tiny_train_config()
+    here = train(mc, tc, tmp_path / "here", progress=False)
+    mid = tmp_path / "workers"
+    _train_until(mc, tc, mid, stop_after=3, data_workers=2)
+    resumed = train(mc, tc, mid, resume=True, progress=False, data_workers=1)
+    a, b = read_checkpoint(here)["model"], read_checkpoint(resumed)["model"]
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], rtol=0, atol=0, msg=k)
+    with pytest.raises(ValueError, match="data_workers must be >= 0"):
+        train(mc, tc, tmp_path / "bad", progress=False, data_workers=-1)
+
+
+def _train_until(mc, tc, out, stop_after, data_workers=0):
     """Run `train` and kill it (an exception) right after the checkpoint at `stop_after`."""
     import lart_mini.pipeline.training as train_module
 
@@ -121,7 +135,7 @@ def _train_until(mc, tc, out, stop_after):
     train_module.save_checkpoint = save_then_die
     try:
         with pytest.raises(KeyboardInterrupt):
-            train(mc, tc, out, progress=False)
+            train(mc, tc, out, progress=False, data_workers=data_workers)
     finally:
         train_module.save_checkpoint = real_save
     # a partly written log past the checkpoint must not survive the resume

@@ -53,6 +53,45 @@ def batch_for_step(dataset: TripletDataset, step: int, batch_size: int, rank: in
     return {k: torch.stack([it[k] for it in items]) for k in items[0]}
 
 
+class StepBatches(torch.utils.data.Dataset):
+    """The batches of steps `first` .. `last` - 1 in order, item i being step `first` + i's.
+
+    Map-style, so a DataLoader's worker processes can make them ahead of the model: each
+    batch is a pure function of its step, so the batches, and the weights trained on them,
+    are the same whether they come from workers or from the training process.
+    """
+
+    def __init__(self, tc: TrainConfig, first: int, last: int, rank: int = 0, world: int = 1) -> None:
+        self.phase1, self.phase2 = _datasets(tc)
+        self.phase2_from = round(tc.phase2_start * tc.steps)
+        self.tc, self.first, self.last, self.rank, self.world = tc, first, last, rank, world
+
+    def __len__(self) -> int:
+        return self.last - self.first
+
+    def in_phase2(self, step: int) -> bool:
+        """Whether `step` trains with phase 2's skipped frames and metric loss."""
+        return step >= self.phase2_from and self.tc.frames >= 2
+
+    def __getitem__(self, i: int) -> dict:
+        if not 0 <= i < len(self):
+            raise IndexError(i)
+        step = self.first + i
+        dataset = self.phase2 if self.in_phase2(step) else self.phase1
+        return batch_for_step(dataset, step, self.tc.batch_size, self.rank, self.world)
+
+
+def _batch_stream(source: StepBatches, workers: int):
+    """`source`'s batches in order: made here (workers = 0) or by `workers` processes ahead of use."""
+    if workers < 0:
+        raise ValueError(f"data_workers must be >= 0, got {workers}")
+    if workers == 0:
+        return (source[i] for i in range(len(source)))
+    # batch_size=None: items already are batches. Each worker makes whole batches, two ahead.
+    return iter(torch.utils.data.DataLoader(source, batch_size=None, shuffle=False, num_workers=workers,
+                                            prefetch_factor=2))
+
+
 class _Loss(torch.nn.Module):
     """training_loss as a module's forward, so DistributedDataParallel can wrap it."""
 
@@ -127,13 +166,15 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
 
 
 def train(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
-          progress: bool = True) -> Path:
+          progress: bool = True, data_workers: int = 0) -> Path:
     """Train and write `out`/last.pt (checkpoint) and `out`/log.jsonl (one line per log step).
 
     With `resume`, continue from `out`/last.pt exactly where it stopped. Without it, an
-    existing run in `out` is refused rather than overwritten. Returns the checkpoint path.
+    existing run in `out` is refused rather than overwritten. `data_workers` > 0 makes the
+    batches in that many worker processes while the model trains (the same batches: a speed
+    setting, free to change between a run and its resume). Returns the checkpoint path.
     """
-    return train_model(model_config, tc, out, resume, progress)[1]
+    return train_model(model_config, tc, out, resume, progress, data_workers)[1]
 
 
 def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | None = None,
@@ -166,7 +207,7 @@ def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | No
 
 
 def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
-                progress: bool = True) -> tuple[LART, Path]:
+                progress: bool = True, data_workers: int = 0) -> tuple[LART, Path]:
     """`train`, returning this process's trained model too (each rank's, under torchrun)."""
     from tqdm import tqdm
 
@@ -208,9 +249,9 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
                 stale.unlink()
     if rank == 0:
         out.mkdir(parents=True, exist_ok=True)
-    phase1, phase2 = _datasets(tc)
-    phase2_from = round(tc.phase2_start * tc.steps)
     last = tc.steps if tc.stop_at is None else tc.stop_at
+    source = StepBatches(tc, step, last, rank, world)
+    batches = _batch_stream(source, data_workers)
     bar = tqdm(total=last, initial=step, desc="train", unit="step", disable=not progress or rank > 0)
     model.train()
     dtype = next(model.parameters()).dtype
@@ -219,8 +260,8 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         loss_fn = torch.nn.parallel.DistributedDataParallel(loss_fn, device_ids=[device] if device.type == "cuda" else None)
     while step < last:
         t0 = time.perf_counter()
-        in_phase2 = step >= phase2_from and tc.frames >= 2
-        batch = batch_for_step(phase2 if in_phase2 else phase1, step, tc.batch_size, rank, world)
+        in_phase2 = source.in_phase2(step)
+        batch = next(batches)  # step's batch
         # in the model's float type: a float64 model (the equivalence tests) gets float64 data
         batch = {k: v.to(device, dtype) if v.is_floating_point() else v.to(device) for k, v in batch.items()}
         terms = loss_fn(batch, in_phase2, generator)
