@@ -137,3 +137,22 @@ def test_bench_speed_reports_ratios_measured_in_one_run(tmp_path):
     assert saved["machine"]["cpu"] and saved["machine"]["threads"] >= 1
     assert f"x{result['speedup_vs_peer']:.1f} faster" in (tmp_path / "bench-speed.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench-speed.json", "bench-speed.md"]  # inputs removed
+
+
+def test_gpu_bench_times_every_model_precision_and_chunking(tmp_path):
+    # on the CPU here (the script picks CUDA where there is one), at a small size
+    from lart_mini.bench.gpu_speed import markdown, measure, write
+
+    result = measure("cpu", sizes=(300,), frames=3, repeats=1)
+    rows = {(r["model"], r["precision"], r["chunks"]): r for r in result["rows"]}
+    assert sorted(rows) == sorted((m, p, c) for m in ("lart", "npt_size_peer") for p in ("fp32", "bf16")
+                                  for c in ("default", "whole"))
+    assert all(r["ms_per_frame"] > 0 and r["n2"] == 300 for r in rows.values())
+    for model in ("lart", "npt_size_peer"):
+        assert rows[model, "fp32", "default"]["change_vs_fp32_default_m"] == 0
+        assert rows[model, "fp32", "whole"]["change_vs_fp32_default_m"] < 1e-4  # chunking: rounding only
+        assert rows[model, "bf16", "default"]["change_vs_fp32_default_m"] > 1e-4  # autocast really ran
+    write(tmp_path, result)
+    assert json.loads((tmp_path / "bench-gpu.json").read_text())["rows"] == result["rows"]
+    assert (tmp_path / "bench-gpu.md").read_text() == markdown(result)
+    assert markdown(result).count("| lart |") == 4
