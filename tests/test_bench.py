@@ -156,3 +156,37 @@ def test_gpu_bench_times_every_model_precision_and_chunking(tmp_path):
     assert json.loads((tmp_path / "bench-gpu.json").read_text())["rows"] == result["rows"]
     assert (tmp_path / "bench-gpu.md").read_text() == markdown(result)
     assert markdown(result).count("| lart |") == 4
+
+
+def test_the_gpu_fine_tune_is_sized_to_its_budget_and_is_an_ordinary_resumable_run(tmp_path):
+    # on the CPU here, a tiny model: what is checked is the plan, not a speed
+    from helpers import TINY
+    from lart_mini.bench.gpu_train import DEFAULT_CONFIG, plan_steps, seconds_per_step, train_for
+    from lart_mini.pipeline.checkpoint import read_checkpoint
+
+    assert plan_steps(100.0, 0.3) == 333 and plan_steps(100.0, 0.3, max_steps=50) == 50
+    with pytest.raises(ValueError, match="no step fits: 10 s left at 20.00 s per step"):
+        plan_steps(10.0, 20.0)
+    log = tmp_path / "log.jsonl"
+    rows = [(10, 9.0), (20, 10.0), (30, 11.5), (40, 13.0)]
+    log.write_text("".join(json.dumps({"step": s, "elapsed_s": t}) + "\n" for s, t in rows))
+    assert seconds_per_step(log) == pytest.approx(0.15)  # rows 20 -> 40: the warm-up half left out
+
+    # the packaged GPU config is a fine-tune of the shipped checkpoint with its network
+    shipped = json.loads((DEFAULT_CONFIG.parents[2] / "lart_mini" / "configs" / "lart_small.json").read_text())
+    prepared = json.loads(DEFAULT_CONFIG.read_text())
+    assert prepared["model"] == shipped["model"] and prepared["train"]["init_from"] == "lart_small.pt"
+
+    config = tmp_path / "tiny.json"
+    config.write_text(json.dumps({"model": TINY, "train": {"steps": 1, "batch_size": 1, "checkpoint_every": 100,
+                                                           "log_every": 1}}))
+    out = tmp_path / "gpu"
+    result = train_for(out, seconds=600, config=config, device="cpu", probe_steps=4, max_steps=5)
+    assert result["steps"] == 5  # 600 s holds far more tiny steps: the cap decides
+    payload = read_checkpoint(result["checkpoint"])
+    assert payload["step"] == 5 and payload["train_config"]["steps"] == 5  # the schedule spans the plan
+    assert payload["train_config"]["checkpoint_every"] == 1  # about ten checkpoints
+    assert json.loads((out / "plan.json").read_text()) == result
+    assert [json.loads(x)["step"] for x in (out / "run" / "log.jsonl").read_text().splitlines()] == [1, 2, 3, 4, 5]
+    with pytest.raises(FileExistsError, match="resume it with lart-mini train --resume"):
+        train_for(out, seconds=600, config=config, device="cpu", probe_steps=4, max_steps=5)
