@@ -163,6 +163,7 @@ def test_the_gpu_fine_tune_is_sized_to_its_budget_and_is_an_ordinary_resumable_r
     from helpers import TINY
     from lart_mini.bench.gpu_train import DEFAULT_CONFIG, plan_steps, seconds_per_step, train_for
     from lart_mini.pipeline.checkpoint import read_checkpoint
+    from lart_mini.pipeline.run_config import CONFIGS
 
     assert plan_steps(100.0, 0.3) == 333 and plan_steps(100.0, 0.3, max_steps=50) == 50
     with pytest.raises(ValueError, match="no step fits: 10 s left at 20.00 s per step"):
@@ -173,7 +174,7 @@ def test_the_gpu_fine_tune_is_sized_to_its_budget_and_is_an_ordinary_resumable_r
     assert seconds_per_step(log) == pytest.approx(0.15)  # rows 20 -> 40: the warm-up half left out
 
     # the packaged GPU config is a fine-tune of the shipped checkpoint with its network
-    shipped = json.loads((DEFAULT_CONFIG.parents[2] / "lart_mini" / "configs" / "lart_small.json").read_text())
+    shipped = json.loads((CONFIGS / "lart_small.json").read_text())
     prepared = json.loads(DEFAULT_CONFIG.read_text())
     assert prepared["model"] == shipped["model"] and prepared["train"]["init_from"] == "lart_small.pt"
 

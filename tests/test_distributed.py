@@ -10,7 +10,8 @@ import pytest
 import torch
 
 from lart_mini.network.config import LARTConfig
-from lart_mini.pipeline.training import batch_indices, train_model
+from lart_mini.pipeline.batches import batch_indices
+from lart_mini.pipeline.training import train_model
 
 sys.path.insert(0, str(Path(__file__).parent))
 from ddp_worker import CONFIG, TINY  # noqa: E402

@@ -12,7 +12,8 @@ from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import interpolate, transfer
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.run_config import TrainConfig, lineage, load_run_config, pick_device
-from lart_mini.pipeline.training import batch_for_step, train, train_lineage, _datasets
+from lart_mini.pipeline.batches import _datasets, batch_for_step
+from lart_mini.pipeline.training import train, train_lineage
 
 from helpers import TINY
 

@@ -16,6 +16,7 @@ import torch
 from lart_mini.network.config import LARTConfig
 from lart_mini.network.model import LART
 from lart_mini.pipeline import training
+from lart_mini.pipeline.batches import _datasets, batch_for_step
 from .flops import matmul_rate
 
 
@@ -31,11 +32,11 @@ def training_throughput(decode_vertices=(0, 400), steps: int = 6, warmup: int = 
         per step, samples = windows of `TrainConfig.frames` frames.
     """
     tc = training.TrainConfig(batch_size=batch_size, explore_prob=explore_prob, seed=seed)
-    phase1, phase2 = training._datasets(tc)
+    phase1, phase2 = _datasets(tc)
     data_times, batches = [], []
     for step in range(warmup + steps):
         start = time.perf_counter()
-        batches.append(training.batch_for_step(phase2 if step % 2 else phase1, step, batch_size))
+        batches.append(batch_for_step(phase2 if step % 2 else phase1, step, batch_size))
         data_times.append(time.perf_counter() - start)
     data_s = _median(data_times[warmup:])
     rows = []
