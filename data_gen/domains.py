@@ -31,6 +31,8 @@ class Domain:
             feet, for the `subdivided_extremities` variant; None where the body defines none.
         out_of_range_shape: (rng, z_range) -> a shape outside the training truncation, for the
             `out_of_range` variant; None where the body defines none.
+        mirror_symmetric: the mirror image (x -> -x) of a body and of its motion is a body and a
+            motion of the domain (its DOFs are `dofs.mirrored_dofs`); False for the right hand.
     """
 
     name: str
@@ -50,6 +52,7 @@ class Domain:
     seed_tag: tuple[int, ...]
     extremity_mask: Callable | None = None
     out_of_range_shape: Callable | None = None
+    mirror_symmetric: bool = False
 
 
 DOMAINS = ("human", "quadruped", "hand")
@@ -68,6 +71,7 @@ def _load(name: str) -> Domain:
         seen=tuple(body.SEEN_FAMILIES), unseen=tuple(body.UNSEEN_FAMILIES), scale=tuple(body.SCALE),
         seed_tag=_SEED_TAGS[name], extremity_mask=getattr(body, "extremity_mask", None),
         out_of_range_shape=getattr(body, "out_of_range_shape", None),
+        mirror_symmetric=getattr(body, "MIRROR_SYMMETRIC", False),
     )
 
 

@@ -54,6 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--full", action="store_true",
                    help="the release evaluation: per family, the 6,890-vertex target, bodies not the template's own")
     e.add_argument("--body-samples", type=int, default=32, help="samples per body variant (with --full)")
+    e.add_argument("--mirror", action="store_true",
+                   help="score the mirror average: the model and its left-right mirror image, averaged (twice the time)")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -96,6 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", required=True, help="result.glb (animated), result.gif, or a folder for frame_*.obj")
     tr.add_argument("--checkpoint", default=None, help="default: the shipped lart_small")
     tr.add_argument("--fps", type=float, default=30.0)
+    tr.add_argument("--mirror", action="store_true",
+                    help="also transfer the mirror images and average: less error, twice the time (human, quadruped)")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

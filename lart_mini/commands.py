@@ -75,14 +75,16 @@ def evaluate(args) -> int:
     body = domain_of(payload)
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
-                                    smpl_samples=args.body_samples)
+                                    smpl_samples=args.body_samples, mirror=args.mirror)
     else:
-        result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body)
+        result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
+                                       mirror=args.mirror)
                               for split in args.splits]}
-    print(f"checkpoint {path} (step {payload['step']})")
+    print(f"checkpoint {path} (step {payload['step']}){', mirror-averaged' if args.mirror else ''}")
     print(report(result))
     if args.json:
-        Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"], **result}, indent=2))
+        Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
+                                               "mirror": args.mirror, **result}, indent=2))
     return 0
 
 
@@ -190,6 +192,7 @@ def transfer(args) -> int:
     from lart_mini.pipeline.checkpoint import load_model
     from lart_mini.meshes.export import export_glb, export_obj_sequence
     from lart_mini.pipeline.inference import pretrained_for, transfer
+    from lart_mini.pipeline.mirror import check_symmetric
     from lart_mini.meshes.meshio import from_y_up, load_mesh
 
     if bool(args.driving) == bool(args.motion):
@@ -199,12 +202,14 @@ def transfer(args) -> int:
         raise InputError(f"--out must end in .glb or .gif, or name a folder for an OBJ sequence, got {out}")
     if out.exists() and not args.force and (out.is_file() or any(out.glob("frame_*.obj"))):
         raise FileExistsError(f"{out} exists; pass --force to replace it")
+    if args.mirror:
+        check_symmetric(args.domain)
     driving, _ = _read_driving(args)
     target = load_mesh(args.target, args.up)
     from data_gen import domain
 
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
-    frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale).numpy()
+    frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

@@ -18,6 +18,7 @@ from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.network.model import LART
 from .inference import transfer
+from .mirror import MirrorAveraged, check_symmetric
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -53,7 +54,7 @@ def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int =
 def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3,
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
-             window: int | None = None, domain: str = "human") -> dict:
+             window: int | None = None, domain: str = "human", mirror: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -64,6 +65,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         domain: the body domain of the samples (data_gen.domains).
         window: feed the model `window` frames at a time without overlap (1 for a
             single-frame model); None feeds each T-frame sample whole.
+        mirror: score the mirror average of the model (`lart_mini.pipeline.mirror`).
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -82,6 +84,9 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     device = next(model.parameters()).device if model is not None else torch.device("cpu")
     if model is not None:
         model.eval()
+        if mirror:
+            check_symmetric(domain)
+    run = MirrorAveraged(model) if mirror else model
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -91,8 +96,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         gt = torch.stack([it["ground_truth"] for it in items]).to(device)
         pred = None
         if model is not None:
-            pred = (model(driving, target) if window is None
-                    else transfer(model, driving, target, window=window, overlap=0))
+            pred = (run(driving, target) if window is None
+                    else transfer(model, driving, target, window=window, overlap=0, mirror=mirror))
         for b, (trip, it) in enumerate(zip(trips, items)):
             # faces differ per sample (re-indexed to each sample's shuffled vertex order)
             rows.append({"family": trip.info["family"],
@@ -142,26 +147,28 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 
 @torch.no_grad()
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
-                    variants: tuple[str, ...] = VARIANTS, seed: int = 0) -> dict:
+                    variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
     subdivision, another meshing of the body, proportions outside the training range), the
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
-    original vertices only, so it compares with "original" sample for sample.
+    original vertices only, so it compares with "original" sample for sample. `mirror`:
+    score the model's mirror average.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
+    run = MirrorAveraged(model) if mirror and model is not None else model
     out = {}
     for variant in ("original", *variants):
         rows = []
         for i in range(samples):
             trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
             it = TripletDataset.tensors(trip)
-            pred = None if model is None else model(it["driving"][None], it["target"][None])[0]
+            pred = None if model is None else run(it["driving"][None], it["target"][None])[0]
             rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                 keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **_summary(rows, model is not None)}
@@ -169,17 +176,19 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 
 
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
-                       smpl_samples: int = 32) -> dict:
+                       smpl_samples: int = 32, mirror: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
     the seen split onto the 6,890-vertex body ("seen_smpl", `smpl_samples`) and the bodies
-    that are not the template's own (`evaluate_bodies`, `body_samples`).
+    that are not the template's own (`evaluate_bodies`, `body_samples`). `mirror`: all of it
+    for the model's mirror average (`lart_mini.pipeline.mirror`).
     """
-    out = {"results": [evaluate(model, split, samples=samples, domain=domain) for split in ("seen", "unseen")]}
+    out = {"results": [evaluate(model, split, samples=samples, domain=domain, mirror=mirror)
+                       for split in ("seen", "unseen")]}
     if domain == "human":
-        out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl")
-        out["bodies"] = evaluate_bodies(model, samples=body_samples)
+        out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl", mirror=mirror)
+        out["bodies"] = evaluate_bodies(model, samples=body_samples, mirror=mirror)
     return out
 
 

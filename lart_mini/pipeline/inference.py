@@ -13,6 +13,7 @@ from lart_mini.network.cache import EncodedFrames
 from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
+from .mirror import mirror_average
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -76,7 +77,7 @@ def window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
 @torch.no_grad()
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
              overlap: int = 1, frames_per_pass: int = 3, vertex_chunk: int = DECODE_CHUNK,
-             scale: tuple[float, float] = HUMAN_SCALE) -> torch.Tensor:
+             scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -99,11 +100,15 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             result is the same up to float rounding).
         scale: the model's size range; a mesh outside it is taken to be in other units
             and rescaled by a power of ten with a ScaleWarning (lart_mini.meshes.validate).
+        mirror: also transfer the mirror images (x -> -x) and average the two answers
+            (`lart_mini.pipeline.mirror`): less error for twice the time, for left-right
+            symmetric bodies facing +Z with Y up (the human, the quadruped).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
         on the target's bounding-box centre, in the target's units. A sequence of at most
-        `window` frames gives exactly `model(driving, target)`.
+        `window` frames gives exactly `model(driving, target)` (`MirrorAveraged(model)`
+        with `mirror`).
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -126,9 +131,23 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     weights = next(model.parameters())
     device, dtype = weights.device, weights.dtype
     driving, target = centre(driving.to(device, dtype) * d_scale), centre(target.to(device, dtype) * t_scale)
-    B, T = driving.shape[:2]
-    length = min(window, T)  # every window has this length (the last is flush with the end)
+    length = min(window, driving.shape[1])  # every window has this length (the last is flush with the end)
     model.check_inputs(driving[:, :length], target, 0)
+
+    def run(driving, target):
+        return _transfer_centred(model, driving, target, window, overlap, frames_per_pass, vertex_chunk)
+
+    out = mirror_average(run, driving, target) if mirror else run(driving, target)
+    out = out / t_scale  # back in the target's own units
+    return out[0] if single else out
+
+
+def _transfer_centred(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int, overlap: int,
+                      frames_per_pass: int, vertex_chunk: int) -> torch.Tensor:
+    """`transfer` of checked, centred inputs (B, T, N1, 3) and (B, N2, 3), in metres: (B, T, N2, 3)."""
+    B, T = driving.shape[:2]
+    device, dtype = driving.device, driving.dtype
+    length = min(window, T)  # every window has this length (the last is flush with the end)
     # Each frame's own work, in chunks so memory stays that of a chunk.
     frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + frames_per_pass], vertex_chunk)
                                 for s in range(0, T, frames_per_pass)])
@@ -145,8 +164,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     for s in range(0, T, frames_per_pass):
         e = min(s + frames_per_pass, T)
         out[:, s:e] = model.decode_in_chunks(frames.frames(s, e), prepared, codes[:, s:e], vertex_chunk)
-    out = out / t_scale  # back in the target's own units
-    return out[0] if single else out
+    return out
 
 
 @torch.no_grad()

@@ -12,7 +12,12 @@ from .shape import DISTRIBUTION, SCALE, Shape, out_of_range_shape, sample_shape,
 from .template import (EXTREMITIES, JOINT_INDEX, JOINT_NAMES, NAME, PARENTS, RESOLUTIONS, extremity_mask, humanoid,
                        primitives, rest_skeleton, template)
 
+#: Left-right symmetric: a mirrored body and motion (x -> -x) are this domain's too (its DOFs are
+#: `dofs.mirrored_dofs`), which `lart_mini.pipeline.mirror` relies on.
+MIRROR_SYMMETRIC = True
+
 __all__ = [
+    "MIRROR_SYMMETRIC",
     "TRUNCATION", "DOFS", "FAMILIES", "SEEN_FAMILIES", "UNSEEN_FAMILIES", "Motion", "dofs_to_rotations", "pose",
     "sample_motion", "DISTRIBUTION", "SCALE", "Shape", "out_of_range_shape", "sample_shape", "shaped_rest",
     "EXTREMITIES", "JOINT_INDEX", "JOINT_NAMES", "NAME", "PARENTS", "RESOLUTIONS", "extremity_mask", "humanoid",

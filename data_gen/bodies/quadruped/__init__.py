@@ -12,7 +12,12 @@ from .shape import DISTRIBUTION, SCALE, QuadrupedShape, Shape, sample_shape, sha
 from .template import (JOINT_INDEX, JOINT_NAMES, MEAN_WITHERS, NAME, PARENTS, RESOLUTIONS, primitives,
                        rest_skeleton, template)
 
+#: Left-right symmetric: a mirrored body and motion (x -> -x) are this domain's too (its DOFs are
+#: `dofs.mirrored_dofs`), which `lart_mini.pipeline.mirror` relies on.
+MIRROR_SYMMETRIC = True
+
 __all__ = [
+    "MIRROR_SYMMETRIC",
     "TRUNCATION", "DOFS", "FAMILIES", "SEEN_FAMILIES", "UNSEEN_FAMILIES", "Motion", "dofs_to_rotations", "pose",
     "sample_motion", "DISTRIBUTION", "SCALE", "QuadrupedShape", "Shape", "sample_shape", "shaped_rest",
     "JOINT_INDEX", "JOINT_NAMES", "MEAN_WITHERS", "NAME", "PARENTS", "RESOLUTIONS", "primitives", "rest_skeleton",
