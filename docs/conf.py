@@ -21,7 +21,8 @@ extensions = [
     "lart_docs",  # README links, widget outputs: see docs/_ext/lart_docs.py
 ]
 
-include_patterns = ["docs/**.md", "notebooks/[0-9][0-9]_*.ipynb", "data_gen/COVERAGE.md", "benchmarks/full/bench.md"]
+include_patterns = ["docs/**.md", "notebooks/[0-9][0-9]_*.ipynb", "data_gen/COVERAGE.md", "benchmarks/full/bench.md",
+                    "benchmarks/mirror_average.md"]
 # Pruned before the walk looks inside them (.venv alone holds thousands of files).
 exclude_patterns = [".venv", ".git", "docs/_build", "build", "runs", "data", "screenshots", ".cache", "**/__pycache__",
                     "**/.ipynb_checkpoints", "*.egg-info"]
