@@ -10,7 +10,7 @@ import trimesh
 
 from data_gen import domain
 from helpers import TINY
-from lart_mini import LART, LARTConfig, transfer
+from lart_mini import LART, LARTConfig, denoise, transfer
 from lart_mini.cli import main as cli
 from lart_mini.meshes.validate import InputError
 from lart_mini.network.losses import bbox_centre
@@ -70,6 +70,7 @@ def test_transfer_with_mirror_is_the_mirror_average_of_transfer():
     centred = mirror_average(model, short, target) - bbox_centre(target)[:, None]  # transfer's output is centred
     assert torch.allclose(transfer(model, short, target, mirror=True), centred, atol=1e-12)
     assert not torch.allclose(out, transfer(model, driving, target), atol=1e-6)
+    assert torch.allclose(denoise(model, driving[0], target[0], mirror=True), out[0], atol=1e-12)
 
 
 @pytest.mark.parametrize("name, symmetric", [("human", True), ("quadruped", True), ("hand", False)])

@@ -201,7 +201,7 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
 
 @torch.no_grad()
 def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3,
-            scale: tuple[float, float] = HUMAN_SCALE) -> torch.Tensor:
+            scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False) -> torch.Tensor:
     """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
 
     The model only reads the driving meshes through order-invariant pooled and attended
@@ -211,10 +211,11 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
     Args:
         noisy: FloatTensor of shape (T, N1, 3), metres.
         template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
+        mirror: average with the mirror images' answer, as `transfer` does.
 
     Returns:
         FloatTensor of shape (T, N2, 3), metres.
     """
     noisy = check_points(noisy, "noisy", dims=(3,))
     template = check_points(template, "template")
-    return transfer(model, noisy, template, window=window, scale=scale)
+    return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror)
