@@ -86,7 +86,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = MirrorAveraged(model) if mirror else model
+    run = MirrorAveraged(model) if mirror and model is not None else model
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]

@@ -131,8 +131,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     weights = next(model.parameters())
     device, dtype = weights.device, weights.dtype
     driving, target = centre(driving.to(device, dtype) * d_scale), centre(target.to(device, dtype) * t_scale)
-    length = min(window, driving.shape[1])  # every window has this length (the last is flush with the end)
-    model.check_inputs(driving[:, :length], target, 0)
+    model.check_inputs(driving[:, :window], target, 0)  # one window's worth (all T when T < window)
 
     def run(driving, target):
         return _transfer_centred(model, driving, target, window, overlap, frames_per_pass, vertex_chunk)

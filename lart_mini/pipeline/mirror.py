@@ -75,9 +75,5 @@ class MirrorAveraged(nn.Module):
         super().__init__()
         self.model = model
 
-    @property
-    def config(self):
-        return self.model.config
-
     def forward(self, driving: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
         return mirror_average(self.model, driving, target)
