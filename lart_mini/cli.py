@@ -56,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--body-samples", type=int, default=32, help="samples per body variant (with --full)")
     e.add_argument("--mirror", action="store_true",
                    help="score the mirror average: the model and its left-right mirror image, averaged (twice the time)")
+    e.add_argument("--self-correct", action="store_true",
+                   help="score the model with half its error on the target driven by itself taken off (one more window)")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -100,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--fps", type=float, default=30.0)
     tr.add_argument("--mirror", action="store_true",
                     help="also transfer the mirror images and average: less error, twice the time (human, quadruped)")
+    tr.add_argument("--self-correct", action="store_true",
+                    help="also transfer the target onto itself and take half that error off: less error, one more window")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

@@ -75,16 +75,19 @@ def evaluate(args) -> int:
     body = domain_of(payload)
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
-                                    smpl_samples=args.body_samples, mirror=args.mirror)
+                                    smpl_samples=args.body_samples, mirror=args.mirror,
+                                    self_correct=args.self_correct)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
-                                       mirror=args.mirror)
+                                       mirror=args.mirror, self_correct=args.self_correct)
                               for split in args.splits]}
-    print(f"checkpoint {path} (step {payload['step']}){', mirror-averaged' if args.mirror else ''}")
+    how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct)) if on]
+    print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
     print(report(result))
     if args.json:
         Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
-                                               "mirror": args.mirror, **result}, indent=2))
+                                               "mirror": args.mirror, "self_correct": args.self_correct,
+                                               **result}, indent=2))
     return 0
 
 
@@ -209,7 +212,8 @@ def transfer(args) -> int:
     from data_gen import domain
 
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
-    frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror).numpy()
+    frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror,
+                      self_correct=args.self_correct).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

@@ -19,6 +19,7 @@ from lart_mini.network.losses import pmd
 from lart_mini.network.model import LART
 from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
+from .self_correct import SelfCorrected
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -54,7 +55,8 @@ def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int =
 def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3,
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
-             window: int | None = None, domain: str = "human", mirror: bool = False) -> dict:
+             window: int | None = None, domain: str = "human", mirror: bool = False,
+             self_correct: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -66,6 +68,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         window: feed the model `window` frames at a time without overlap (1 for a
             single-frame model); None feeds each T-frame sample whole.
         mirror: score the mirror average of the model (`lart_mini.pipeline.mirror`).
+        self_correct: score the model with its self-transfer error partly taken off
+            (`lart_mini.pipeline.self_correct`; after the mirror average, with both).
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -86,7 +90,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = MirrorAveraged(model) if mirror and model is not None else model
+    run = _answering(model, mirror, self_correct)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -97,7 +101,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         pred = None
         if model is not None:
             pred = (run(driving, target) if window is None
-                    else transfer(model, driving, target, window=window, overlap=0, mirror=mirror))
+                    else transfer(model, driving, target, window=window, overlap=0, mirror=mirror,
+                                  self_correct=self_correct))
         for b, (trip, it) in enumerate(zip(trips, items)):
             # faces differ per sample (re-indexed to each sample's shuffled vertex order)
             rows.append({"family": trip.info["family"],
@@ -107,6 +112,14 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     out["families"] = _groups(rows, "family", model is not None)
     out["targets"] = _groups(rows, "target", model is not None)
     return out
+
+
+def _answering(model: LART | None, mirror: bool, self_correct: bool):
+    """What `evaluate` scores: the model, its mirror average, either self-corrected; None without a model."""
+    if model is None:
+        return None
+    run = MirrorAveraged(model) if mirror else model
+    return SelfCorrected(run) if self_correct else run
 
 
 def _groups(rows: list[dict], key: str, with_model: bool) -> dict:
@@ -147,21 +160,22 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 
 @torch.no_grad()
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
-                    variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False) -> dict:
+                    variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
+                    self_correct: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
     subdivision, another meshing of the body, proportions outside the training range), the
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
-    original vertices only, so it compares with "original" sample for sample. `mirror`:
-    score the model's mirror average.
+    original vertices only, so it compares with "original" sample for sample. `mirror`,
+    `self_correct`: as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    run = MirrorAveraged(model) if mirror and model is not None else model
+    run = _answering(model, mirror, self_correct)
     out = {}
     for variant in ("original", *variants):
         rows = []
@@ -176,19 +190,21 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 
 
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
-                       smpl_samples: int = 32, mirror: bool = False) -> dict:
+                       smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
     the seen split onto the 6,890-vertex body ("seen_smpl", `smpl_samples`) and the bodies
-    that are not the template's own (`evaluate_bodies`, `body_samples`). `mirror`: all of it
-    for the model's mirror average (`lart_mini.pipeline.mirror`).
+    that are not the template's own (`evaluate_bodies`, `body_samples`). `mirror`,
+    `self_correct`: all of it for the model's mirror average (`lart_mini.pipeline.mirror`),
+    self-corrected (`lart_mini.pipeline.self_correct`), or both.
     """
-    out = {"results": [evaluate(model, split, samples=samples, domain=domain, mirror=mirror)
+    how = {"mirror": mirror, "self_correct": self_correct}
+    out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":
-        out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl", mirror=mirror)
-        out["bodies"] = evaluate_bodies(model, samples=body_samples, mirror=mirror)
+        out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl", **how)
+        out["bodies"] = evaluate_bodies(model, samples=body_samples, **how)
     return out
 
 

@@ -14,6 +14,7 @@ from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
+from .self_correct import self_correct as correct_by_self_transfer
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -77,7 +78,8 @@ def window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
 @torch.no_grad()
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
              overlap: int = 1, frames_per_pass: int = 3, vertex_chunk: int = DECODE_CHUNK,
-             scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False) -> torch.Tensor:
+             scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
+             self_correct: bool = False) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -103,12 +105,15 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         mirror: also transfer the mirror images (x -> -x) and average the two answers
             (`lart_mini.pipeline.mirror`): less error for twice the time, for left-right
             symmetric bodies facing +Z with Y up (the human, the quadruped).
+        self_correct: also transfer the target onto itself and take half of that answer's
+            error off (`lart_mini.pipeline.self_correct`): less error for one more window
+            per target. With `mirror`, the self-transfer is mirror-averaged too.
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
         on the target's bounding-box centre, in the target's units. A sequence of at most
         `window` frames gives exactly `model(driving, target)` (`MirrorAveraged(model)`
-        with `mirror`).
+        with `mirror`, `SelfCorrected(...)` of it with `self_correct`).
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -136,7 +141,11 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     def run(driving, target):
         return _transfer_centred(model, driving, target, window, overlap, frames_per_pass, vertex_chunk)
 
-    out = mirror_average(run, driving, target) if mirror else run(driving, target)
+    def answer(driving, target):  # the mirror average, or the plain transfer
+        return mirror_average(run, driving, target) if mirror else run(driving, target)
+
+    out = (correct_by_self_transfer(answer, driving, target, frames=min(window, driving.shape[1]))
+           if self_correct else answer(driving, target))
     out = out / t_scale  # back in the target's own units
     return out[0] if single else out
 
@@ -200,7 +209,8 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
 
 @torch.no_grad()
 def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3,
-            scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False) -> torch.Tensor:
+            scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
+            self_correct: bool = False) -> torch.Tensor:
     """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
 
     The model only reads the driving meshes through order-invariant pooled and attended
@@ -211,10 +221,11 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
         noisy: FloatTensor of shape (T, N1, 3), metres.
         template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
         mirror: average with the mirror images' answer, as `transfer` does.
+        self_correct: take off half the self-transfer's error, as `transfer` does.
 
     Returns:
         FloatTensor of shape (T, N2, 3), metres.
     """
     noisy = check_points(noisy, "noisy", dims=(3,))
     template = check_points(template, "template")
-    return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror)
+    return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror, self_correct=self_correct)
