@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--mirror", action="store_true",
                    help="score the mirror average: the model and its left-right mirror image, averaged (twice the time)")
     e.add_argument("--self-correct", action="store_true",
-                   help="score the model with half its error on the target driven by itself taken off (one more window)")
+                   help="score the model with part of its error on the target driven by itself taken off (one more window)")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -103,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--mirror", action="store_true",
                     help="also transfer the mirror images and average: less error, twice the time (human, quadruped)")
     tr.add_argument("--self-correct", action="store_true",
-                    help="also transfer the target onto itself and take half that error off: less error, one more window")
+                    help="also transfer the target onto itself and take part of that error off: less error, one more window")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

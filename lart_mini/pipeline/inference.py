@@ -105,9 +105,9 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         mirror: also transfer the mirror images (x -> -x) and average the two answers
             (`lart_mini.pipeline.mirror`): less error for twice the time, for left-right
             symmetric bodies facing +Z with Y up (the human, the quadruped).
-        self_correct: also transfer the target onto itself and take half of that answer's
-            error off (`lart_mini.pipeline.self_correct`): less error for one more window
-            per target. With `mirror`, the self-transfer is mirror-averaged too.
+        self_correct: also transfer the target onto itself and take part (`ALPHA`) of that
+            answer's error off every frame (`lart_mini.pipeline.self_correct`): less error
+            for one more window per target. With `mirror`, the self-transfer is mirror-averaged too.
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
@@ -221,7 +221,7 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
         noisy: FloatTensor of shape (T, N1, 3), metres.
         template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
         mirror: average with the mirror images' answer, as `transfer` does.
-        self_correct: take off half the self-transfer's error, as `transfer` does.
+        self_correct: take off part of the self-transfer's error, as `transfer` does.
 
     Returns:
         FloatTensor of shape (T, N2, 3), metres.

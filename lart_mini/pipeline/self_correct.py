@@ -32,7 +32,7 @@ from torch import nn
 from lart_mini.network.attention import farthest_point_indices
 
 #: Share of the self-transfer's error subtracted (chosen on the seen split; benchmarks/self_correct.md).
-ALPHA = 0.5
+ALPHA = 0.4
 #: Target vertices the rotations are fitted at, and how many of them make a neighbourhood.
 ANCHORS, NEIGHBOURS = 512, 32
 #: Target vertices matched to their nearest anchor at a time (bounds a (B, chunk, M) distance matrix).
