@@ -1,10 +1,9 @@
-"""Self-correction: measure the model's error on the target by transferring the target onto itself, and subtract part of it.
+"""Self-correction: the model's error on a target driven by itself, partly taken off every transfer onto it.
 
 Asked to transfer a target's own pose onto that target, a perfect model returns the target
-unchanged. The trained one does not: on lart_small's seen samples this self-transfer is off
-by 3.5 x 1e-4 (PMD), a third of its error on a real transfer, and much of that error
-recurs in every transfer onto the same body (the same thin parts shrunk, the same surface
-wrinkled). So `self_correct` runs the model once more, with the target as the driving
+unchanged. The trained one does not: on 32 of lart_small's seen samples this self-transfer
+is off by 3.5 x 1e-4 (PMD), against 8.1 for the real transfers, and part of that error
+recurs in every transfer onto the same body (taking it off helps, below). So `self_correct` runs the model once more, with the target as the driving
 sequence, takes the error e (per vertex, in the target's frame), and subtracts a share
 `alpha` of it from the answer, each vertex's e first turned by the rotation its
 neighbourhood underwent between the target and the answer (a bent arm's error bends with it).
@@ -16,11 +15,14 @@ same neighbourhoods on a target of 1,200 or 100,000 vertices, however it is mesh
 dependence on vertex order. The cost is one more window of the model per target, whatever
 the sequence's length.
 
-Chosen on the seen split only (`benchmarks/self_correct.py`, which also reports the rest):
-alpha, and the correction with rotations against without. On 32 seen samples in the probe
-that led to it, PMD went 8.10 -> 6.99 x 1e-4 with rotations (7.51 with e subtracted as it
-is) and the face-normal error 17.0 -> 14.2 degrees; subtracting all of e (alpha = 1) made
-things worse (9.48): only part of the self-transfer's error is the body's.
+Chosen on the human's seen split only (`benchmarks/self_correct.md`, which reports the rest):
+alpha = 0.4 of 0.25-1.0 (PMD 7.87 x 1e-4 against 7.90 at 0.5 and 9.74 at 1: only part of
+the self-transfer's error is the body's, and taking all of it off makes things worse), and
+the rotations (8.25 without them). On lart_small's 128 seen samples (a 2-core EPYC) PMD goes
+8.81 -> 7.87 (paired 95% interval of the gain [+0.62, +1.27], better on 95 of 128) and the
+face-normal error 16.6 -> 13.9 degrees; reported, not chosen on: unseen 18.85 -> 17.95, and
+with mirror averaging as well 7.27 seen and 15.62 unseen. The quadruped and the hand gain
+little (4.19 -> 4.15 and 0.30 -> 0.28 on seen).
 
 Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, M anchors, K neighbours.
 """
