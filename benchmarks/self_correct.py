@@ -9,13 +9,15 @@ self-transfer serves them all: the correction is linear in alpha), the paired ga
 sample at the shipped alpha with a 95% bootstrap interval, how many samples improve, the
 correction without the rotations, the face-normal error and edge distortion, and each
 family's ratio to no motion. For the human also the combination with mirror averaging,
-the 6,890-vertex target and the bodies that are not the template's own (32 samples each).
+the 6,890-vertex target and the bodies that are not the template's own (32 samples each),
+and what it costs: `transfer` of 30 SMPL-sized driving frames onto 6,890 and 28,000 target
+vertices, plain and self-corrected, timed in turns (3 rounds, medians).
 
 Alpha is chosen on the human's seen split; the unseen split, the other domains and the
 bodies are reported, never chosen on.
 
 Run: python benchmarks/self_correct.py [checkpoint ...]   (default lart_small,
-quadruped_small and hand_small; about 10 minutes on 2 cores). Writes benchmarks/self_correct.md.
+quadruped_small and hand_small; about 13 minutes on 2 cores). Writes benchmarks/self_correct.md.
 """
 from __future__ import annotations
 
@@ -27,18 +29,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset
+from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate, evaluate_bodies
+from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.mirror import MirrorAveraged
 from lart_mini.pipeline.self_correct import ALPHA, AnchorFrames, self_correct, self_error
 
 SAMPLES = 128
 ALPHAS = (0.25, 0.4, 0.5, 0.6, 0.75, 1.0)
 OUT = Path(__file__).with_suffix(".md")
+COST_FRAMES, COST_ROUNDS = 30, 3
 
 
 @torch.no_grad()
@@ -68,6 +72,26 @@ def split_rows(model, split: str, domain: str, with_mirror: bool) -> list[dict]:
             row["mirror_corrected"] = float(pmd(self_correct(averaged, d, tg)[0], gt))
         rows.append(row)
     return rows
+
+
+@torch.no_grad()
+def cost(model) -> list[str]:
+    """Table rows: ms per output frame of `transfer`, plain and self-corrected, timed in turns."""
+    lines = []
+    for resolution in ("smpl", "detailed"):
+        s = make_triplet(TripletConfig(split="seen", frames=COST_FRAMES, driving_resolution="smpl",
+                                       target_resolution=resolution), 0)
+        d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
+        transfer(model, d[:3], t, self_correct=True)  # warm-up
+        times = {False: [], True: []}
+        for _ in range(COST_ROUNDS):
+            for corrected in (False, True):
+                start = time.perf_counter()
+                transfer(model, d, t, self_correct=corrected)
+                times[corrected].append((time.perf_counter() - start) * 1000 / COST_FRAMES)
+        plain, corrected = (float(np.median(times[k])) for k in (False, True))
+        lines.append(f"| {t.shape[0]:,} | {plain:.1f} | {corrected:.1f} | x{corrected / plain:.2f} |")
+    return lines
 
 
 def mean(rows, key) -> float:
@@ -103,7 +127,7 @@ def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str
 def main(names: list[str]) -> None:
     torch.set_num_threads(2)
     start = time.time()
-    sweeps, summaries, families, bodies, human = [], [], [], [], None
+    sweeps, summaries, families, bodies, costs, human = [], [], [], [], [], None
     for name in names:
         model, payload = load_model(shipped(name))
         domain = domain_of(payload)
@@ -125,6 +149,7 @@ def main(names: list[str]) -> None:
                 bodies.append(f"| {variant} | {p['pmd'] * 1e4:.2f} | {r['pmd'] * 1e4:.2f} "
                               f"| {p['pmd'] / p['no_motion_pmd']:.3f} -> {r['pmd'] / r['no_motion_pmd']:.3f} "
                               f"| {p['normal_error_deg']:.1f} -> {r['normal_error_deg']:.1f} |")
+            costs = cost(model)
     text = [
         "# Self-correction: each checkpoint plain and with its self-transfer error partly taken off",
         "",
@@ -160,7 +185,10 @@ def main(names: list[str]) -> None:
         text += ["", f"{human}: target bodies (seen split, 32 samples; plain from eval.json, the same samples), "
                  f"alpha = {ALPHA}:", "",
                  "| target body | plain | corrected | ratio to no motion | normals (degrees) |",
-                 "|---|---|---|---|---|", *bodies]
+                 "|---|---|---|---|---|", *bodies,
+                 "", f"{human}: what it costs, `transfer` of {COST_FRAMES} SMPL-sized driving frames "
+                 f"(N1 = 6,890), ms per output frame, medians of {COST_ROUNDS} rounds in turns:", "",
+                 "| N2 | plain | self-corrected | ratio |", "|---|---|---|---|", *costs]
     OUT.write_text("\n".join(text) + "\n")
     print("\n".join(text))
 
