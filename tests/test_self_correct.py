@@ -4,6 +4,7 @@ the same maths in `transfer`, `denoise`, `evaluate` and the CLI.
 
 In float64 where two paths are compared, so that float rounding cannot hide a difference.
 """
+import json
 import math
 
 import numpy as np
@@ -142,3 +143,22 @@ def test_cli_transfer_self_correct_writes_a_result(tmp_path):
     assert cli(["transfer", "--motion", "wave", "--frames", "2", "--target", str(tmp_path / "me.obj"),
                 "--out", str(tmp_path / "me.glb"), "--self-correct"]) == 0
     assert trimesh.load(tmp_path / "me.glb").metadata["frames"] == 2
+
+
+def test_evaluate_bodies_and_the_cli_score_the_corrected_model(tmp_path):
+    from lart_mini.pipeline.evaluation import evaluate_bodies
+
+    model = _model().float()
+    plain = evaluate_bodies(model, samples=1, variants=("uniform_subdivision",))
+    corrected = evaluate_bodies(model, samples=1, variants=("uniform_subdivision",), self_correct=True)
+    for variant in ("original", "uniform_subdivision"):
+        assert corrected[variant]["no_motion_pmd"] == plain[variant]["no_motion_pmd"]
+        assert corrected[variant]["pmd"] != plain[variant]["pmd"]
+    reports = {}
+    for flags in ([], ["--self-correct"]):
+        out = tmp_path / f"r{len(flags)}.json"
+        assert cli(["evaluate", "--splits", "seen", "--samples", "2", "--json", str(out), *flags]) == 0
+        reports[bool(flags)] = json.loads(out.read_text())
+    assert reports[True]["self_correct"] and not reports[False]["self_correct"]
+    # the shipped model gains on the first two seen samples (as on 95 of the 128 in benchmarks/self_correct.md)
+    assert reports[True]["results"][0]["pmd"] < reports[False]["results"][0]["pmd"]
