@@ -51,7 +51,14 @@ def train(args) -> int:
     except (ValueError, TypeError, KeyError) as err:  # a config file the user wrote or edited
         raise InputError(f"{path}: {err}") from err
     if args.steps is not None:
-        train_config = replace(train_config, steps=args.steps)
+        if args.steps < 1:
+            raise InputError(f"--steps must be >= 1, got {args.steps}")
+        stop_at = train_config.stop_at
+        if stop_at is not None and stop_at > args.steps:
+            # stop_at marks where a planned run was cut short; a shorter --steps run ends before it
+            print(f"{path.name}: its stop_at {stop_at} is past --steps {args.steps}; running all {args.steps} steps")
+            stop_at = None
+        train_config = replace(train_config, steps=args.steps, stop_at=stop_at)
     if args.device is not None:
         train_config = replace(train_config, device=args.device)
     if args.data_workers < 0:

@@ -307,3 +307,14 @@ def test_a_shipped_checkpoint_loads_by_name_with_or_without_its_suffix():
         torch.testing.assert_close(v, w, rtol=0, atol=0, msg=k)
     with pytest.raises(FileNotFoundError, match="the package ships: .*lart_small"):
         load_pretrained("lart_smal")
+
+
+def test_cli_train_steps_below_the_configs_stop_at_runs_them_all(tmp_path, capsys):
+    config = tmp_path / "cut.json"
+    config.write_text(json.dumps({"model": TINY, "train": {"steps": 8, "stop_at": 6, "batch_size": 1, "log_every": 1,
+                                                           "checkpoint_every": 2, "device": "cpu"}}))
+    assert cli(["train", "--config", str(config), "--out", str(tmp_path / "run"), "--steps", "2", "--quiet"]) == 0
+    assert "stop_at 6 is past --steps 2" in capsys.readouterr().out
+    assert read_checkpoint(tmp_path / "run" / "last.pt")["step"] == 2
+    assert cli(["train", "--config", str(config), "--out", str(tmp_path / "bad"), "--steps", "0"]) == 2
+    assert "--steps must be >= 1" in capsys.readouterr().err
