@@ -7,6 +7,9 @@ CHROMIUM, CHROMIUM_FLAGS, require_browser: the real-browser tests (test_browser.
 test_docs.py) drive Debian's Chromium through Playwright; they skip where either is
 missing, unless LART_REQUIRE_BROWSER=1 (CI sets it), which turns the skip into a failure.
 
+tiny_wrapped_model, tiny_float64_inputs: a float64 TINY model whose decoder reads the target's
+coordinates, and inputs for it (test_mirror.py, test_self_correct.py: wrappers of a model).
+
 assert_within_limits_and_smooth: a body's motion family keeps its DOFs in range and smooth
 (test_motions.py, test_hand.py, test_quadruped.py).
 """
@@ -17,6 +20,33 @@ import numpy as np
 import pytest
 
 TINY = dict(channels=8, encoder_widths=[6, 7], key_dim=5, temporal_heads=2, max_keys=64, metric_vertices=16)
+
+
+
+def tiny_wrapped_model():
+    """A float64 TINY LART in eval mode, its attention open and its decoder perturbed (seed 0)."""
+    import torch
+
+    from lart_mini import LART, LARTConfig
+
+    torch.manual_seed(0)
+    model = LART(LARTConfig(**TINY))
+    with torch.no_grad():
+        model.attention.gamma.fill_(0.5)
+        for p in model.decoder.parameters():  # SPAdaIN starts as identity: make the target's coordinates matter
+            p.add_(0.05 * torch.randn_like(p))
+    return model.double().eval()
+
+
+def tiny_float64_inputs(seed=1, frames=3):
+    """(driving (2, frames, 70, 3), target (2, 50, 3)), float64, about 1.3 m across: inside the
+    model's size range, so nothing is rescaled."""
+    import torch
+
+    g = torch.Generator().manual_seed(seed)
+    return (0.2 * torch.randn(2, frames, 70, 3, generator=g, dtype=torch.float64),
+            0.2 * torch.randn(2, 50, 3, generator=g, dtype=torch.float64))
+
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_FLAGS = ["--headless=new", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",

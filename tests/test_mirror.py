@@ -9,8 +9,8 @@ import torch
 import trimesh
 
 from data_gen import domain
-from helpers import TINY
-from lart_mini import LART, LARTConfig, denoise, transfer
+from helpers import tiny_float64_inputs, tiny_wrapped_model
+from lart_mini import denoise, transfer
 from lart_mini.cli import main as cli
 from lart_mini.meshes.validate import InputError
 from lart_mini.network.losses import bbox_centre
@@ -18,28 +18,11 @@ from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.mirror import MirrorAveraged, mirror, mirror_average
 
 
-def _model():
-    torch.manual_seed(0)
-    model = LART(LARTConfig(**TINY))
-    with torch.no_grad():
-        model.attention.gamma.fill_(0.5)
-        for p in model.decoder.parameters():  # SPAdaIN starts as identity: make the target's coordinates matter
-            p.add_(0.05 * torch.randn_like(p))
-    return model.double().eval()
-
-
-def _inputs(seed=1, frames=3):
-    g = torch.Generator().manual_seed(seed)
-    # about 1.3 m across, inside the model's size range (no rescaling)
-    return (0.2 * torch.randn(2, frames, 70, 3, generator=g, dtype=torch.float64),
-            0.2 * torch.randn(2, 50, 3, generator=g, dtype=torch.float64))
-
-
 @torch.no_grad()
 def test_the_mirror_average_is_exactly_mirror_equivariant_though_the_model_is_not():
-    model = _model()
+    model = tiny_wrapped_model()
     averaged = MirrorAveraged(model)
-    driving, target = _inputs()
+    driving, target = tiny_float64_inputs()
     plain_gap = (model(mirror(driving), mirror(target)) - mirror(model(driving, target))).abs().max()
     assert plain_gap > 1e-3  # the raw model is not symmetric, so the check below means something
     gap = (averaged(mirror(driving), mirror(target)) - mirror(averaged(driving, target))).abs().max()
@@ -48,9 +31,9 @@ def test_the_mirror_average_is_exactly_mirror_equivariant_though_the_model_is_no
 
 @torch.no_grad()
 def test_the_mirror_average_follows_the_target_and_its_vertex_order_only():
-    model = _model()
+    model = tiny_wrapped_model()
     averaged = MirrorAveraged(model)
-    driving, target = _inputs()
+    driving, target = tiny_float64_inputs()
     out = averaged(driving, target)
     # the mirror plane goes through each mesh's own centre: moving the inputs moves the output with the target
     shift_d, shift_t = torch.tensor([0.3, -0.2, 0.1]).double(), torch.tensor([-0.5, 0.4, 0.2]).double()
@@ -61,8 +44,8 @@ def test_the_mirror_average_follows_the_target_and_its_vertex_order_only():
 
 @torch.no_grad()
 def test_transfer_with_mirror_is_the_mirror_average_of_transfer():
-    model = _model()
-    driving, target = _inputs(frames=7)
+    model = tiny_wrapped_model()
+    driving, target = tiny_float64_inputs(frames=7)
     out = transfer(model, driving, target, mirror=True)
     expected = (transfer(model, driving, target) + mirror(transfer(model, mirror(driving), mirror(target)))) / 2
     assert torch.allclose(out, expected, atol=1e-12)
@@ -88,7 +71,7 @@ def test_the_symmetry_flag_matches_the_template_surface(name, symmetric):
 
 
 def test_evaluate_with_mirror_scores_the_average_and_refuses_the_hand():
-    model = _model().float()
+    model = tiny_wrapped_model().float()
     plain = evaluate(model, "seen", samples=2, batch_size=2)
     averaged = evaluate(model, "seen", samples=2, batch_size=2, mirror=True)
     assert averaged["no_motion_pmd"] == plain["no_motion_pmd"] and averaged["pmd"] != plain["pmd"]

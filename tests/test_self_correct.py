@@ -12,8 +12,8 @@ import torch
 import trimesh
 
 from data_gen import domain
-from helpers import TINY
-from lart_mini import LART, LARTConfig, denoise, transfer
+from helpers import tiny_float64_inputs, tiny_wrapped_model
+from lart_mini import denoise, transfer
 from lart_mini.cli import main as cli
 from lart_mini.network.losses import bbox_centre
 from lart_mini.pipeline.evaluation import evaluate
@@ -27,22 +27,6 @@ def _rotation(angle, axis=(0.3, 1.0, -0.2)):
     k = k / k.norm()
     K = torch.tensor([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]], dtype=torch.float64)
     return torch.eye(3, dtype=torch.float64) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
-
-
-def _model():
-    torch.manual_seed(0)
-    model = LART(LARTConfig(**TINY))
-    with torch.no_grad():
-        model.attention.gamma.fill_(0.5)
-        for p in model.decoder.parameters():  # SPAdaIN starts as identity: make the target's coordinates matter
-            p.add_(0.05 * torch.randn_like(p))
-    return model.double().eval()
-
-
-def _inputs(seed=1, frames=3):
-    g = torch.Generator().manual_seed(seed)
-    return (0.2 * torch.randn(2, frames, 70, 3, generator=g, dtype=torch.float64),
-            0.2 * torch.randn(2, 50, 3, generator=g, dtype=torch.float64))
 
 
 def _same(a, b):
@@ -115,8 +99,8 @@ def test_a_model_right_about_its_target_is_left_alone_and_a_biased_one_is_put_ri
 
 @torch.no_grad()
 def test_transfer_and_denoise_with_self_correct_are_the_wrapped_model():
-    model = _model()
-    longer, target = _inputs(frames=7)
+    model = tiny_wrapped_model()
+    longer, target = tiny_float64_inputs(frames=7)
     driving = longer[:, :3]  # one window: exactly the wrapped model on the centred inputs
     centred_d, centred_t = driving - bbox_centre(driving), target - bbox_centre(target)
     out = transfer(model, driving, target, self_correct=True)
@@ -131,7 +115,7 @@ def test_transfer_and_denoise_with_self_correct_are_the_wrapped_model():
 
 
 def test_evaluate_with_self_correct_scores_the_corrected_model():
-    model = _model().float()
+    model = tiny_wrapped_model().float()
     plain = evaluate(model, "seen", samples=2, batch_size=2)
     corrected = evaluate(model, "seen", samples=2, batch_size=2, self_correct=True)
     assert corrected["no_motion_pmd"] == plain["no_motion_pmd"] and corrected["pmd"] != plain["pmd"]
@@ -148,7 +132,7 @@ def test_cli_transfer_self_correct_writes_a_result(tmp_path):
 def test_evaluate_bodies_and_the_cli_score_the_corrected_model(tmp_path):
     from lart_mini.pipeline.evaluation import evaluate_bodies
 
-    model = _model().float()
+    model = tiny_wrapped_model().float()
     plain = evaluate_bodies(model, samples=1, variants=("uniform_subdivision",))
     corrected = evaluate_bodies(model, samples=1, variants=("uniform_subdivision",), self_correct=True)
     for variant in ("original", "uniform_subdivision"):
