@@ -15,7 +15,6 @@ quadruped_small; about 10 minutes on 2 cores). Writes benchmarks/mirror_average.
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -27,9 +26,10 @@ from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
-from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate, evaluate_bodies
+from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.pipeline.mirror import check_symmetric, mirror
+from release_pairs import body_pairs  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 OUT = Path(__file__).with_suffix(".md")
@@ -84,17 +84,10 @@ def main(names: list[str]) -> None:
             families += f
         if domain == "human":
             human = name
-            stored = json.loads(shipped(name).with_suffix(".eval.json").read_text())
-            smpl = evaluate(model, "seen", samples=32, target_resolution="smpl", mirror=True)
-            plain = stored["seen_smpl"]
-            bodies.append(f"| seen, 6,890-vertex target | {plain['pmd'] * 1e4:.2f} | {smpl['pmd'] * 1e4:.2f} "
-                          f"| {smpl['pmd'] / smpl['no_motion_pmd']:.3f} | {plain['normal_error_deg']:.1f} "
-                          f"| {smpl['normal_error_deg']:.1f} |")
-            for variant, r in evaluate_bodies(model, samples=32, mirror=True).items():
-                p = stored["bodies"][variant]
-                bodies.append(f"| {variant} | {p['pmd'] * 1e4:.2f} | {r['pmd'] * 1e4:.2f} "
-                              f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {p['normal_error_deg']:.1f} "
-                              f"| {r['normal_error_deg']:.1f} |")
+            bodies += [f"| {label} | {p['pmd'] * 1e4:.2f} | {r['pmd'] * 1e4:.2f} "
+                       f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {p['normal_error_deg']:.1f} "
+                       f"| {r['normal_error_deg']:.1f} |"
+                       for label, p, r in body_pairs(model, name, mirror=True)]
     cpu = cpu_model()
     text = [
         "# Mirror averaging: each checkpoint plain and averaged with its mirror image",

@@ -21,7 +21,6 @@ quadruped_small and hand_small; about 13 minutes on 2 cores). Writes benchmarks/
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -34,10 +33,11 @@ from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
-from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate, evaluate_bodies
+from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.mirror import MirrorAveraged
 from lart_mini.pipeline.self_correct import ALPHA, AnchorFrames, self_correct, self_error
+from release_pairs import body_pairs  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 ALPHAS = (0.25, 0.4, 0.5, 0.6, 0.75, 1.0)
@@ -138,17 +138,10 @@ def main(names: list[str]) -> None:
             families += f
         if domain == "human":
             human = name
-            stored = json.loads(shipped(name).with_suffix(".eval.json").read_text())
-            smpl = evaluate(model, "seen", samples=32, target_resolution="smpl", self_correct=True)
-            plain = stored["seen_smpl"]
-            bodies.append(f"| seen, 6,890-vertex target | {plain['pmd'] * 1e4:.2f} | {smpl['pmd'] * 1e4:.2f} "
-                          f"| {plain['pmd'] / plain['no_motion_pmd']:.3f} -> {smpl['pmd'] / smpl['no_motion_pmd']:.3f} "
-                          f"| {plain['normal_error_deg']:.1f} -> {smpl['normal_error_deg']:.1f} |")
-            for variant, r in evaluate_bodies(model, samples=32, self_correct=True).items():
-                p = stored["bodies"][variant]
-                bodies.append(f"| {variant} | {p['pmd'] * 1e4:.2f} | {r['pmd'] * 1e4:.2f} "
-                              f"| {p['pmd'] / p['no_motion_pmd']:.3f} -> {r['pmd'] / r['no_motion_pmd']:.3f} "
-                              f"| {p['normal_error_deg']:.1f} -> {r['normal_error_deg']:.1f} |")
+            bodies += [f"| {label} | {p['pmd'] * 1e4:.2f} | {r['pmd'] * 1e4:.2f} "
+                       f"| {p['pmd'] / p['no_motion_pmd']:.3f} -> {r['pmd'] / r['no_motion_pmd']:.3f} "
+                       f"| {p['normal_error_deg']:.1f} -> {r['normal_error_deg']:.1f} |"
+                       for label, p, r in body_pairs(model, name, self_correct=True)]
             costs = cost(model)
     text = [
         "# Self-correction: each checkpoint plain and with its self-transfer error partly taken off",
