@@ -66,6 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--samples", type=int, default=128)
     r.add_argument("--body-samples", type=int, default=32,
                    help="samples per body variant and for the 6,890-vertex target (human)")
+    r.add_argument("--init-mix", type=float, default=None, metavar="W",
+                   help="ship (1 - W) x the run's weights + W x its init_from's (default: the run config's init_mix)")
     r.add_argument("--force", action="store_true")
     r.set_defaults(func=commands.release)
 

@@ -13,7 +13,7 @@ from lart_mini.pipeline.inference import interpolate, transfer
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.run_config import TrainConfig, lineage, load_run_config, pick_device
 from lart_mini.pipeline.batches import _datasets, batch_for_step
-from lart_mini.pipeline.training import train, train_lineage
+from lart_mini.pipeline.training import mix_weights, released_model, train, train_lineage
 
 from helpers import TINY
 
@@ -274,6 +274,49 @@ def test_a_stopped_run_is_the_full_runs_first_steps_and_resumes_to_its_end(tmp_p
         replace(tc, stop_at=7)
 
 
+def test_init_mix_ships_a_point_between_a_fine_tune_and_its_start(tmp_path, monkeypatch):
+    import lart_mini.pipeline.inference
+
+    mc = LARTConfig(**TINY)
+    first = train(mc, _tiny_train_config(steps=2, checkpoint_every=2), tmp_path / "a", progress=False)
+    tc = _tiny_train_config(steps=3, lr=1e-2, init_from=str(first))
+    run = tmp_path / "b"
+    train(mc, tc, run, progress=False)
+    start, trained = read_checkpoint(first)["model"], read_checkpoint(run / "last.pt")["model"]
+    moved = [k for k, v in trained.items() if v.is_floating_point() and not torch.equal(v, start[k])]
+    assert moved  # else every mix would look right
+    # released_model mixes by the run's own init_mix unless told otherwise
+    assert all(torch.equal(v, trained[k]) for k, v in released_model(run / "last.pt")[0].state_dict().items())
+    mixed, _ = released_model(run / "last.pt", replace(tc, init_mix=0.25))
+    for k, v in mixed.state_dict().items():
+        want = 0.75 * trained[k] + 0.25 * start[k] if v.is_floating_point() else trained[k]
+        torch.testing.assert_close(v, want, msg=k)
+    # a finished run resumes under another init_mix: the mix never touched its trajectory
+    assert train(mc, replace(tc, init_mix=0.5), run, resume=True, progress=False) == run / "last.pt"
+    assert all(torch.equal(v, trained[k]) for k, v in read_checkpoint(run / "last.pt")["model"].items())
+    # the release applies --init-mix and records it with the run's settings
+    monkeypatch.setattr(lart_mini.pipeline.inference, "CHECKPOINTS", tmp_path / "shipped")
+    (tmp_path / "shipped").mkdir()
+    assert cli(["release", str(run), "tiny", "--samples", "1", "--body-samples", "1", "--init-mix", "0.25"]) == 0
+    shipped_model, payload = load_model(tmp_path / "shipped" / "tiny.pt")
+    assert payload["metrics"]["train_config"]["init_mix"] == 0.25
+    for k, v in shipped_model.state_dict().items():
+        torch.testing.assert_close(v, mixed.state_dict()[k], rtol=0, atol=0, msg=k)
+    assert cli(["release", str(run), "tiny2", "--init-mix", "1.5"]) == 2  # a clear error, nothing written
+    assert not (tmp_path / "shipped" / "tiny2.pt").exists()
+    with pytest.raises(ValueError, match="init_from"):
+        TrainConfig(init_mix=0.5)
+
+
+def test_mix_weights_refuses_another_network():
+    model = _tiny_model()
+    other = _tiny_model(channels=10).state_dict()
+    with pytest.raises(ValueError, match="cannot mix weights"):
+        mix_weights(model, other, 0.5)
+    own = {k: v.clone() for k, v in model.state_dict().items()}
+    assert all(torch.equal(v, own[k]) for k, v in mix_weights(model, own, 0.5).state_dict().items())
+
+
 def test_a_lineage_trains_the_run_it_fine_tunes_from_first(tmp_path):
     configs, runs = tmp_path / "configs", tmp_path / "runs"
     configs.mkdir()
@@ -295,6 +338,17 @@ def test_a_lineage_trains_the_run_it_fine_tunes_from_first(tmp_path):
     assert (runs / "first" / "last.pt").stat().st_mtime_ns == stamp
     with pytest.raises(FileNotFoundError, match="no run config 'third'"):
         train_lineage("third", runs, configs, progress=False)
+    # a run shipped with init_mix hands its mix, not its last step, to the run after it
+    (configs / "mixed.json").write_text(json.dumps(
+        {"model": TINY, "train": {**base, "lr": 1e-2, "init_from": "first.pt", "init_mix": 0.5}}))
+    (configs / "after.json").write_text(json.dumps(
+        {"model": TINY, "train": {**base, "steps": 1, "lr": 0.0, "init_from": "mixed.pt"}}))
+    after = read_checkpoint(train_lineage("after", runs, configs, progress=False))["model"]
+    trained = read_checkpoint(runs / "mixed" / "last.pt")["model"]
+    assert any(not torch.equal(v, first["model"][k]) for k, v in trained.items() if v.is_floating_point())
+    for k, v in after.items():
+        want = (trained[k] + first["model"][k]) / 2 if v.is_floating_point() else trained[k]
+        torch.testing.assert_close(v, want, msg=k)
     # the packaged chain behind the shipped checkpoint is whole: each config names the one before
     assert lineage("lart_small") == ["lart_small_v2", "lart_small_v3", "lart_small_v4", "lart_small_v5", "lart_small_v6", "lart_small_v7", "lart_small_v8", "lart_small_v9", "lart_small_v10", "lart_small_v11", "lart_small"]
 

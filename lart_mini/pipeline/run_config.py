@@ -40,6 +40,11 @@ class TrainConfig:
             decodes all of them. Inference always decodes every vertex.
         init_from: None, or a checkpoint whose weights (same model config) start the run
             (fine-tuning a shipped model); the optimiser starts afresh.
+        init_mix: w in [0, 1): the released weights are (1 - w) x the trained ones + w x
+            init_from's (weight-space averaging of a fine-tune with its start, as in WiSE-FT,
+            Wortsman et al. 2022). Like stop_at it never changes the run's trajectory:
+            last.pt stays the last step's exact state, so a resume continues it;
+            `lart-mini release` and `train_lineage` apply the mix.
         seed: data and initialisation seed.
         log_every, checkpoint_every: in steps.
         device: "auto" (CUDA when present), "cpu" or "cuda".
@@ -60,6 +65,7 @@ class TrainConfig:
     explore_prob: float = 0.0
     decode_vertices: int = 0
     init_from: str | None = None
+    init_mix: float = 0.0
     seed: int = 0
     log_every: int = 10
     checkpoint_every: int = 100
@@ -72,6 +78,10 @@ class TrainConfig:
                              f"{self.batch_size}, {self.frames}")
         if self.stop_at is not None and not 1 <= self.stop_at <= self.steps:
             raise ValueError(f"stop_at must be in [1, steps = {self.steps}] or None, got {self.stop_at}")
+        if not 0.0 <= self.init_mix < 1.0:
+            raise ValueError(f"init_mix must be in [0, 1), got {self.init_mix}")
+        if self.init_mix > 0 and self.init_from is None:
+            raise ValueError("init_mix mixes the trained weights with init_from's: set init_from too")
         if self.decode_vertices < 0:
             raise ValueError(f"decode_vertices must be >= 0 (0 decodes every vertex), got {self.decode_vertices}")
 

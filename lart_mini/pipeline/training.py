@@ -29,7 +29,7 @@ from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_lo
 from lart_mini.network.model import LART
 from lart_mini.network.vertex_subset import batch_subset, gather_vertices
 from .batches import StepBatches, _batch_stream, batch_for_step  # noqa: F401 (batch_for_step: notebook 08 imports it from here)
-from .checkpoint import config_of, read_checkpoint, save_checkpoint, shipped
+from .checkpoint import config_of, load_model, read_checkpoint, save_checkpoint, shipped
 from .run_config import TrainConfig, jsonable, pick_device
 
 
@@ -144,7 +144,51 @@ def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | No
             tc = replace(tc, init_from=str(previous))
         out = Path(runs) / run
         previous = train(model_config, tc, out, resume=(out / "last.pt").exists(), progress=progress)
+        if tc.init_mix > 0:  # what the config shipped, and the next fine-tune started from
+            model, payload = released_model(previous, tc)
+            previous = save_checkpoint(out / "mixed.pt", model, payload["step"], payload["metrics"],
+                                       train_config=jsonable(tc))
     return previous
+
+
+def mix_weights(model: LART, other: dict, weight: float) -> LART:
+    """Set `model`'s weights to (1 - weight) x its own + weight x `other`'s (a state dict).
+
+    Interpolating two points of one fine-tuning path: both must come from the same network
+    (same config), else the error names the first parameter that does not match.
+    """
+    own = model.state_dict()
+    if set(own) != set(other):
+        raise InputError(f"cannot mix weights of two different networks: {sorted(set(own) ^ set(other))[:3]} "
+                         f"are in one only")
+    mixed = {}
+    for name, value in own.items():
+        theirs = other[name].to(value.device)
+        if theirs.shape != value.shape:
+            raise InputError(f"cannot mix weights: {name} is {tuple(value.shape)} here, {tuple(theirs.shape)} there")
+        mixed[name] = torch.lerp(value, theirs.to(value.dtype), weight) if value.is_floating_point() else value
+    model.load_state_dict(mixed)
+    return model
+
+
+def released_model(checkpoint: str | Path, tc: TrainConfig | None = None) -> tuple[LART, dict]:
+    """A finished run's model as it ships: its checkpoint's weights, mixed by `tc.init_mix`.
+
+    Args:
+        checkpoint: the run's last.pt.
+        tc: the settings to apply (default: the checkpoint's own); its init_mix w > 0 gives
+            (1 - w) x the trained weights + w x those of its init_from.
+
+    Returns:
+        (model in eval mode, the checkpoint's payload).
+    """
+    model, payload = load_model(checkpoint)
+    if tc is None:
+        tc = TrainConfig.from_dict({**jsonable(TrainConfig()), **payload["train_config"]})
+    if tc.init_mix > 0:
+        start = read_checkpoint(_checkpoint_path(tc.init_from))
+        mix_weights(model, start["model"], tc.init_mix)
+    return model, payload
 
 
 def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
@@ -171,9 +215,11 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         payload = read_checkpoint(ckpt_path, map_location=device)
         # Settings added since the run started count as their defaults.
         saved = {**jsonable(TrainConfig()), **payload["train_config"]}
-        # stop_at only says where the same trajectory ends: a stopped run may be resumed further
+        # stop_at only says where the same trajectory ends: a stopped run may be resumed further;
+        # init_mix is applied after it, at release
         ours = jsonable(tc)
-        saved.pop("stop_at"), ours.pop("stop_at")
+        for name in ("stop_at", "init_mix"):
+            saved.pop(name), ours.pop(name)
         if payload["config"] != model_config.to_dict() or saved != ours:
             raise InputError(f"{ckpt_path} was trained with other settings; resume with the same config")
         model.load_state_dict(payload["model"])
