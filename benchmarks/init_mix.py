@@ -1,0 +1,82 @@
+"""Choosing a fine-tune's init_mix: PMD of the mixed weights on seen samples the release never scores.
+
+A fine-tune's released weights may be (1 - w) x its trained weights + w x the ones it started
+from (`TrainConfig.init_mix`, weight-space averaging as in WiSE-FT). This scores each w of a
+grid fixed before the run on the **seen split drawn with seed 1**: held-out bodies and seen
+motion families, as in the release evaluation, but other samples than its seed-0 ones, so
+the release's seen figure is not the one the choice was made on. The unseen split is never
+looked at. The chosen w is the grid's argmin of mean PMD; the script reports each w's mean,
+its 95% bootstrap interval, and the paired difference to w = 0 sample by sample.
+
+Run: python benchmarks/init_mix.py RUN_FOLDER [--samples 128]
+     (RUN_FOLDER holds the fine-tune's last.pt; its config's init_from is the other point).
+Writes benchmarks/init_mix.md.
+"""
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from data_gen.dataset import TripletConfig, TripletDataset
+from lart_mini.bench.transfer_speed import cpu_model
+from lart_mini.network.losses import pmd
+from lart_mini.pipeline.checkpoint import read_checkpoint
+from lart_mini.pipeline.evaluation import bootstrap_ci
+from lart_mini.pipeline.run_config import TrainConfig, jsonable
+from lart_mini.pipeline.training import released_model
+
+GRID = (0.0, 0.25, 0.5)  # fixed before the session-15 fine-tune ran
+SEED = 1                  # the release evaluation draws seed 0
+
+
+@torch.no_grad()
+def per_sample_pmd(model, samples: int, batch_size: int = 8) -> np.ndarray:
+    """PMD (m^2) of `model` on each of the first `samples` seen samples of seed SEED."""
+    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=samples, seed=SEED))
+    out = []
+    for start in range(0, samples, batch_size):
+        items = [TripletDataset.tensors(ds.triplet(i)) for i in range(start, min(start + batch_size, samples))]
+        driving = torch.stack([it["driving"] for it in items])
+        target = torch.stack([it["target"] for it in items])
+        pred = model(driving, target)
+        out += [float(pmd(pred[b], it["ground_truth"])) for b, it in enumerate(items)]
+    return np.array(out)
+
+
+def main(run: Path, samples: int) -> str:
+    saved = read_checkpoint(run / "last.pt")
+    tc = TrainConfig.from_dict({**jsonable(TrainConfig()), **saved["train_config"]})
+    scores = {}
+    for w in GRID:
+        model, _ = released_model(run / "last.pt", replace(tc, init_mix=w))
+        scores[w] = per_sample_pmd(model.eval(), samples)
+    best = min(GRID, key=lambda w: scores[w].mean())
+    lines = [f"Run `{run}` (step {saved['step']}), mixed with its init_from `{tc.init_from}`; "
+             f"seen split, seed {SEED}, {samples} samples; {cpu_model()}, {torch.get_num_threads()} threads.", "",
+             "| init_mix w | PMD x 1e-4 [95% CI] | paired gain over w = 0 [95% CI] | samples better |",
+             "|---|---|---|---|"]
+    for w in GRID:
+        s = scores[w] * 1e4
+        lo, hi = bootstrap_ci(s)
+        gain = (scores[0.0] - scores[w]) * 1e4
+        glo, ghi = bootstrap_ci(gain)
+        lines.append(f"| {w} | {s.mean():.3f} [{lo:.2f}, {hi:.2f}] | {gain.mean():+.3f} [{glo:+.2f}, {ghi:+.2f}] "
+                     f"| {int((gain > 0).sum())} of {samples} |")
+    lines += ["", f"Chosen (argmin of the mean): **init_mix = {best}**."]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--samples", type=int, default=128)
+    args = parser.parse_args()
+    text = main(args.run, args.samples)
+    out = Path(__file__).with_suffix(".md")
+    out.write_text("# Choosing init_mix for the shipped fine-tune\n\nWritten by "
+                   f"`python benchmarks/init_mix.py {args.run} --samples {args.samples}`.\n\n" + text + "\n")
+    print(text)
