@@ -1,7 +1,7 @@
 """Self-correction: the model's error on a target driven by itself, partly taken off every transfer onto it.
 
 Asked to transfer a target's own pose onto that target, a perfect model returns the target
-unchanged. The trained one does not: on 32 of lart_small's seen samples this self-transfer
+unchanged. The trained one does not: on 32 of lart_small_v12's seen samples this self-transfer
 is off by 3.5 x 1e-4 (PMD), against 8.1 for the real transfers, and part of that error
 recurs in every transfer onto the same body (taking it off helps, below). So `self_correct` runs the model once more, with the target as the driving
 sequence, takes the error e (per vertex, in the target's frame), and subtracts a share
@@ -15,13 +15,14 @@ same neighbourhoods on a target of 1,200 or 100,000 vertices, however it is mesh
 dependence on vertex order. The cost is one more window of the model per target, whatever
 the sequence's length.
 
-Chosen on the human's seen split only (`benchmarks/self_correct.md`, which reports the rest):
+Chosen on the human's seen split only, with lart_small_v12, the checkpoint shipped then:
 alpha = 0.4 of 0.25-1.0 (PMD 7.87 x 1e-4 against 7.90 at 0.5 and 9.74 at 1: only part of
 the self-transfer's error is the body's, and taking all of it off makes things worse), and
-the rotations (8.25 without them). On lart_small's 128 seen samples (a 2-core EPYC) PMD goes
-8.81 -> 7.87 (paired 95% interval of the gain [+0.62, +1.27], better on 95 of 128) and the
-face-normal error 16.6 -> 13.9 degrees; reported, not chosen on: unseen 18.85 -> 17.95, and
-with mirror averaging as well 7.27 seen and 15.62 unseen. The quadruped and the hand gain
+the rotations (8.25 without them). On the shipped lart_small's 128 seen samples
+(`benchmarks/self_correct.md`, a 2-core EPYC) 0.4 is still the best of the same grid, and PMD
+goes 8.53 -> 7.59 (paired 95% interval of the gain [+0.62, +1.26], better on 93 of 128) and
+the face-normal error 16.4 -> 13.8 degrees; reported, not chosen on: unseen 18.96 -> 18.41,
+and with mirror averaging as well 7.12 seen and 16.34 unseen. The quadruped and the hand gain
 little (4.19 -> 4.15 and 0.30 -> 0.28 on seen).
 
 Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, M anchors, K neighbours.
