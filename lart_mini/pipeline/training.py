@@ -155,7 +155,7 @@ def mix_weights(model: LART, other: dict, weight: float) -> LART:
     """Set `model`'s weights to (1 - weight) x its own + weight x `other`'s (a state dict).
 
     Interpolating two points of one fine-tuning path: both must come from the same network
-    (same config), else the error names the first parameter that does not match.
+    (same config), else an InputError names the parameters that do not match.
     """
     own = model.state_dict()
     if set(own) != set(other):
