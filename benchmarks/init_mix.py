@@ -15,7 +15,6 @@ Writes benchmarks/init_mix.md.
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +23,8 @@ import torch
 from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.network.losses import pmd
-from lart_mini.pipeline.checkpoint import read_checkpoint
 from lart_mini.pipeline.evaluation import bootstrap_ci
-from lart_mini.pipeline.run_config import TrainConfig, jsonable
-from lart_mini.pipeline.training import released_model
+from lart_mini.pipeline.weight_mix import released_model
 
 GRID = (0.0, 0.25, 0.5)  # fixed before the session-15 fine-tune ran
 SEED = 1                  # the release evaluation draws seed 0
@@ -48,12 +45,10 @@ def per_sample_pmd(model, samples: int, batch_size: int = 8) -> np.ndarray:
 
 
 def main(run: Path, samples: int) -> str:
-    saved = read_checkpoint(run / "last.pt")
-    tc = TrainConfig.from_dict({**jsonable(TrainConfig()), **saved["train_config"]})
     scores = {}
     for w in GRID:
-        model, _ = released_model(run / "last.pt", replace(tc, init_mix=w))
-        scores[w] = per_sample_pmd(model.eval(), samples)
+        model, saved, tc = released_model(run / "last.pt", w)
+        scores[w] = per_sample_pmd(model, samples)
     best = min(GRID, key=lambda w: scores[w].mean())
     lines = [f"Run `{run}` (step {saved['step']}), mixed with its init_from `{tc.init_from}`; "
              f"seen split, seed {SEED}, {samples} samples; {cpu_model()}, {torch.get_num_threads()} threads.", "",

@@ -103,27 +103,18 @@ def release(args) -> int:
     import json
     import shutil
 
-    from dataclasses import replace
-
-    from lart_mini.pipeline.checkpoint import domain_of, read_checkpoint, save_checkpoint
+    from lart_mini.pipeline.checkpoint import domain_of, save_checkpoint
     from lart_mini.pipeline.evaluation import release_evaluation, report
     from lart_mini.pipeline.inference import CHECKPOINTS
-    from lart_mini.pipeline.run_config import TrainConfig, jsonable
-    from lart_mini.pipeline.training import released_model
+    from lart_mini.pipeline.run_config import jsonable
+    from lart_mini.pipeline.weight_mix import released_model
 
     run = Path(args.run)
     dest = CHECKPOINTS
     out = dest / f"{args.name}.pt"
     if out.exists() and not args.force:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
-    saved = read_checkpoint(run / "last.pt")["train_config"]
-    try:
-        tc = TrainConfig.from_dict({**jsonable(TrainConfig()), **saved})
-        if args.init_mix is not None:
-            tc = replace(tc, init_mix=args.init_mix)  # validated again by __post_init__
-    except ValueError as err:
-        raise InputError(f"--init-mix: {err}") from err
-    model, payload = released_model(run / "last.pt", tc)
+    model, payload, tc = released_model(run / "last.pt", args.init_mix)
     body = domain_of(payload)
     metrics = {"elapsed_s": payload["metrics"].get("elapsed_s"), "train_config": jsonable(tc),
                **release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,

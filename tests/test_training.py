@@ -13,7 +13,8 @@ from lart_mini.pipeline.inference import interpolate, transfer
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.run_config import TrainConfig, lineage, load_run_config, pick_device
 from lart_mini.pipeline.batches import _datasets, batch_for_step
-from lart_mini.pipeline.training import mix_weights, released_model, train, train_lineage
+from lart_mini.pipeline.training import train, train_lineage
+from lart_mini.pipeline.weight_mix import mix_weights, released_model
 
 from helpers import TINY
 
@@ -287,7 +288,8 @@ def test_init_mix_ships_a_point_between_a_fine_tune_and_its_start(tmp_path, monk
     assert moved  # else every mix would look right
     # released_model mixes by the run's own init_mix unless told otherwise
     assert all(torch.equal(v, trained[k]) for k, v in released_model(run / "last.pt")[0].state_dict().items())
-    mixed, _ = released_model(run / "last.pt", replace(tc, init_mix=0.25))
+    mixed, _, settings = released_model(run / "last.pt", 0.25)
+    assert settings.init_mix == 0.25 and settings.init_from == str(first)
     for k, v in mixed.state_dict().items():
         want = 0.75 * trained[k] + 0.25 * start[k] if v.is_floating_point() else trained[k]
         torch.testing.assert_close(v, want, msg=k)

@@ -14,6 +14,7 @@ from data_gen.atomic import atomic_open
 
 from lart_mini.network.config import LARTConfig
 from lart_mini.network.model import LART
+from .run_config import TrainConfig, jsonable
 
 FORMAT_VERSION = 1
 _KIND = "lart_mini.checkpoint"  # the format's name, kept when the module moved
@@ -33,6 +34,12 @@ def shipped(name: str) -> Path:
         names = ", ".join(sorted(p.stem for p in CHECKPOINTS.glob("*.pt")))
         raise FileNotFoundError(f"no shipped checkpoint {name!r}; the package ships: {names}")
     return path
+
+
+def checkpoint_path(path: str | Path) -> Path:
+    """A path as given (one with a folder, or an existing file), or else a shipped checkpoint's name."""
+    path = Path(path)
+    return path if path.exists() or path.parent != Path(".") else shipped(str(path))
 
 
 class CheckpointError(ValueError):
@@ -92,6 +99,11 @@ def config_of(payload: dict) -> LARTConfig:
 def train_config_of(payload: dict) -> dict:
     """The training settings a checkpoint records: a run's own, or a released one's (under metrics)."""
     return payload.get("train_config") or payload.get("metrics", {}).get("train_config") or {}
+
+
+def train_settings_of(payload: dict) -> TrainConfig:
+    """`train_config_of` as a TrainConfig; settings added since the checkpoint was written are at their defaults."""
+    return TrainConfig.from_dict({**jsonable(TrainConfig()), **train_config_of(payload)})
 
 
 def domain_of(payload: dict) -> str:

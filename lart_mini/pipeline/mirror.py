@@ -8,7 +8,8 @@ mirrored back. The trained model is not exactly symmetric, and the two answers e
 differently; their mean errs less. On the shipped lart_small's 128 seen samples (a 2-core
 EPYC, benchmarks/mirror_average.md) PMD goes 8.53 -> 8.23 x 1e-4 (paired 95% interval of
 the gain [+0.14, +0.47]; 8.81 -> 8.35 for lart_small_v12, where it was chosen) and the
-face-normal error 16.4 -> 15.0 degrees, for twice the time of one transfer. The quadruped's model gains nothing from it (4.19 -> 4.19).
+face-normal error 16.4 -> 15.0 degrees, for twice the time of one transfer. The quadruped's
+model gains nothing from it (4.19 -> 4.19).
 
 The average is exactly mirror-equivariant, whatever the model: mirroring the inputs
 mirrors the output (tests/test_mirror.py). A right hand's mirror image is a left hand,

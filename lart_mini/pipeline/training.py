@@ -29,8 +29,9 @@ from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_lo
 from lart_mini.network.model import LART
 from lart_mini.network.vertex_subset import batch_subset, gather_vertices
 from .batches import StepBatches, _batch_stream, batch_for_step  # noqa: F401 (batch_for_step: notebook 08 imports it from here)
-from .checkpoint import config_of, load_model, read_checkpoint, save_checkpoint, shipped
+from .checkpoint import checkpoint_path, config_of, read_checkpoint, save_checkpoint, train_settings_of
 from .run_config import TrainConfig, jsonable, pick_device
+from .weight_mix import released_model
 
 
 class _Loss(torch.nn.Module):
@@ -145,50 +146,10 @@ def train_lineage(name: str, runs: str | Path = "runs", configs: str | Path | No
         out = Path(runs) / run
         previous = train(model_config, tc, out, resume=(out / "last.pt").exists(), progress=progress)
         if tc.init_mix > 0:  # what the config shipped, and the next fine-tune started from
-            model, payload = released_model(previous, tc)
+            model, payload, _ = released_model(previous)
             previous = save_checkpoint(out / "mixed.pt", model, payload["step"], payload["metrics"],
-                                       train_config=jsonable(tc))
+                                       train_config=payload["train_config"])
     return previous
-
-
-def mix_weights(model: LART, other: dict, weight: float) -> LART:
-    """Set `model`'s weights to (1 - weight) x its own + weight x `other`'s (a state dict).
-
-    Interpolating two points of one fine-tuning path: both must come from the same network
-    (same config), else an InputError names the parameters that do not match.
-    """
-    own = model.state_dict()
-    if set(own) != set(other):
-        raise InputError(f"cannot mix weights of two different networks: {sorted(set(own) ^ set(other))[:3]} "
-                         f"are in one only")
-    mixed = {}
-    for name, value in own.items():
-        theirs = other[name].to(value.device)
-        if theirs.shape != value.shape:
-            raise InputError(f"cannot mix weights: {name} is {tuple(value.shape)} here, {tuple(theirs.shape)} there")
-        mixed[name] = torch.lerp(value, theirs.to(value.dtype), weight) if value.is_floating_point() else value
-    model.load_state_dict(mixed)
-    return model
-
-
-def released_model(checkpoint: str | Path, tc: TrainConfig | None = None) -> tuple[LART, dict]:
-    """A finished run's model as it ships: its checkpoint's weights, mixed by `tc.init_mix`.
-
-    Args:
-        checkpoint: the run's last.pt.
-        tc: the settings to apply (default: the checkpoint's own); its init_mix w > 0 gives
-            (1 - w) x the trained weights + w x those of its init_from.
-
-    Returns:
-        (model in eval mode, the checkpoint's payload).
-    """
-    model, payload = load_model(checkpoint)
-    if tc is None:
-        tc = TrainConfig.from_dict({**jsonable(TrainConfig()), **payload["train_config"]})
-    if tc.init_mix > 0:
-        start = read_checkpoint(_checkpoint_path(tc.init_from))
-        mix_weights(model, start["model"], tc.init_mix)
-    return model, payload
 
 
 def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resume: bool = False,
@@ -213,8 +174,7 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         _load_initial_weights(model, tc.init_from, device)
     if resume and ckpt_path.exists():
         payload = read_checkpoint(ckpt_path, map_location=device)
-        # Settings added since the run started count as their defaults.
-        saved = {**jsonable(TrainConfig()), **payload["train_config"]}
+        saved = jsonable(train_settings_of(payload))  # settings added since the run started: their defaults
         # stop_at only says where the same trajectory ends: a stopped run may be resumed further;
         # init_mix is applied after it, at release
         ours = jsonable(tc)
@@ -287,7 +247,7 @@ def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -
     `norm_weights`: it holds no parameters, and a fine-tune adapts the weights to the new
     averaging (how hand_small and quadruped_small moved from vertex to density norms).
     """
-    payload = read_checkpoint(_checkpoint_path(path), map_location=device)
+    payload = read_checkpoint(checkpoint_path(path), map_location=device)
     theirs, ours = config_of(payload).to_dict(), model.config.to_dict()
     for name in (*LOSS_FIELDS, "norm_weights"):
         theirs.pop(name), ours.pop(name)
@@ -296,12 +256,6 @@ def _load_initial_weights(model: LART, path: str | Path, device: torch.device) -
         raise InputError(f"init_from {path} holds a model with another config ({', '.join(diff)} differ); "
                          f"fine-tune with the same model settings")
     model.load_state_dict(payload["model"])
-
-
-def _checkpoint_path(path: str | Path) -> Path:
-    """A path as given (one with a folder, or an existing file), or else a shipped checkpoint's name."""
-    path = Path(path)
-    return path if path.exists() or path.parent != Path(".") else shipped(str(path))
 
 
 def _mean_over_ranks(terms: dict, world: int) -> dict:
