@@ -10,6 +10,7 @@ from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate
 from lart_mini.network.losses import pmd
 from lart_mini.meshes.surface import edge_distortion, face_normals, normal_error_deg
 
+from data_gen.variants import VARIANTS
 from helpers import TINY
 
 TRI = torch.tensor([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], dtype=torch.float64)
@@ -181,3 +182,19 @@ def test_evaluate_reports_each_family_and_bodies_that_are_not_the_template():
     text = report({"results": [scored], "bodies": evaluate_bodies(_tiny_model(), samples=1, variants=("decimated",))})
     assert "| unseen | 4 |" in text and "| decimated | 1 |" in text
     assert any(f"| unseen: {name} | {v['samples']} |" in text for name, v in targets.items())
+
+
+def test_the_release_reuses_seen_smpl_as_the_decimated_body_with_the_same_figures():
+    from lart_mini.pipeline.evaluation import evaluate_bodies, release_evaluation
+
+    model = _tiny_model()
+    released = release_evaluation(model, samples=1, body_samples=2, smpl_samples=2)
+    assert list(released["bodies"]) == ["original", *VARIANTS]
+    alone = evaluate_bodies(model, samples=2, variants=("decimated",))["decimated"]
+    reused = released["bodies"]["decimated"]
+    assert set(reused) == set(alone)
+    for key, value in alone.items():
+        assert reused[key] == pytest.approx(value, rel=1e-4), key
+    # with another sample count the decimated body is scored on its own samples
+    other = release_evaluation(model, samples=1, body_samples=1, smpl_samples=2)["bodies"]["decimated"]
+    assert other["samples"] == 1 and reused["samples"] == 2

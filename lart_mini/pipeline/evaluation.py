@@ -204,7 +204,14 @@ def release_evaluation(model: LART, domain: str = "human", samples: int = 128, b
                        for split in ("seen", "unseen")]}
     if domain == "human":
         out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl", **how)
-        out["bodies"] = evaluate_bodies(model, samples=body_samples, **how)
+        # The "decimated" body is the seen split's first samples on the 6,890-vertex target:
+        # with as many samples it is seen_smpl again, so it is not computed twice.
+        reuse = smpl_samples == body_samples
+        variants = tuple(v for v in VARIANTS if not (reuse and v == "decimated"))
+        bodies = evaluate_bodies(model, samples=body_samples, variants=variants, **how)
+        if reuse:
+            bodies["decimated"] = {k: v for k, v in out["seen_smpl"].items() if k not in ("split", "families", "targets")}
+        out["bodies"] = {name: bodies[name] for name in ("original", *VARIANTS)}  # the usual order
     return out
 
 
