@@ -71,6 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true")
     r.set_defaults(func=commands.release)
 
+    sh = sub.add_parser("ship", help="make a released candidate the shipped checkpoint; keep the old one as its next _vN")
+    sh.add_argument("candidate", help="stem of a release in lart_mini/checkpoints/, e.g. lart_small_next")
+    sh.add_argument("name", help="the shipped stem it replaces, e.g. lart_small")
+    sh.add_argument("--config", required=True, help="the run config JSON the candidate was trained with")
+    sh.add_argument("--comment", required=True, help="the new config's comment: how it was made, why it ships")
+    sh.set_defaults(func=commands.ship)
+
     b = sub.add_parser("bench-data", help="measure triplet generation speed (samples per second)")
     b.add_argument("--count", type=int, default=50)
     b.set_defaults(func=commands.bench_data)

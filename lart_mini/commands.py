@@ -129,6 +129,18 @@ def release(args) -> int:
     return 0
 
 
+def ship(args) -> int:
+    """Make a released candidate the shipped checkpoint (lart_mini.pipeline.shipping.ship)."""
+    from lart_mini.pipeline import run_config
+    from lart_mini.pipeline.inference import CHECKPOINTS
+    from lart_mini.pipeline.shipping import ship as ship_release
+
+    retired = ship_release(args.candidate, args.name, args.config, args.comment, CHECKPOINTS, run_config.CONFIGS)
+    kept = f"; the one it replaces is now {retired} (checkpoint, log, evaluation, config)" if retired else ""
+    print(f"shipped {args.candidate} as {args.name}{kept}")
+    return 0
+
+
 def bench_data(args) -> int:
     import time
 
