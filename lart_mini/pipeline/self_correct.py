@@ -20,9 +20,9 @@ alpha = 0.4 of 0.25-1.0 (PMD 7.87 x 1e-4 against 7.90 at 0.5 and 9.74 at 1: only
 the self-transfer's error is the body's, and taking all of it off makes things worse), and
 the rotations (8.25 without them). On the shipped lart_small's 128 seen samples
 (`benchmarks/self_correct.md`, a 2-core EPYC) 0.4 is still the best of the same grid, and PMD
-goes 8.31 -> 7.40 (paired 95% interval of the gain [+0.58, +1.24], better on 97 of 128) and
-the face-normal error 16.3 -> 13.7 degrees; reported, not chosen on: unseen 17.63 -> 17.19,
-and with mirror averaging as well 6.91 seen and 15.31 unseen. The quadruped and the hand gain
+goes 8.10 -> 7.19 (paired 95% interval of the gain [+0.57, +1.24], better on 94 of 128) and
+the face-normal error 16.0 -> 13.5 degrees; reported, not chosen on: unseen 18.02 -> 17.56,
+and with mirror averaging as well 6.71 seen and 15.69 unseen. The quadruped and the hand gain
 little (4.19 -> 4.15 and 0.30 -> 0.28 on seen).
 
 Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, M anchors, K neighbours.
