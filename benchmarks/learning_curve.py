@@ -2,7 +2,7 @@
 
 Follows the shipped checkpoint's lineage (`run_config.lineage`: each run config's `init_from`
 names the run it fine-tunes), reads each checkpoint's step count and its release evaluation (128 samples per
-split), and fits PMD = a * steps^-b on the seen and on the unseen split (least squares in
+split) with the settings its config trained it with, and fits PMD = a * steps^-b on the seen and on the unseen split (least squares in
 log-log). The fit then says how many steps x 4 samples the issue's targets (seen 3.0,
 unseen 10.0 x 1e-4) and the paper's DFAUST figures (0.41 / 1.80) would take if the curve
 held, which it need not: the points are fine-tunes that each restart the learning-rate
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from lart_mini.pipeline.checkpoint import read_checkpoint, shipped
-from lart_mini.pipeline.run_config import lineage
+from lart_mini.pipeline.run_config import CONFIGS, lineage, load_run_config
 
 TARGETS = {"seen": (3.0, 0.41), "unseen": (10.0, 1.80)}  # (issue target, paper) x 1e-4
 
@@ -31,11 +31,20 @@ def main(name: str = "lart_small") -> str:
         ev = json.loads(shipped(run).with_suffix(".eval.json").read_text())
         hours += (ev.get("elapsed_s") or 0.0) / 3600
         pmd = {r["split"]: r["pmd"] * 1e4 for r in ev["results"]}
-        rows.append((run, payload["step"], total, hours, pmd["seen"], pmd["unseen"]))
+        bow = next(r["families"]["bow"] for r in ev["results"] if r["split"] == "unseen")
+        train = load_run_config(CONFIGS / f"{run}.json")[1]
+        # the recipe: what the run was trained with, so the chain's changes read off one table
+        recipe = (f"{train.lr:g}", f"{1 - train.target_rest_prob:.2f}", train.seed,
+                  f"{train.init_mix:g}" if train.init_mix else "-")
+        rows.append((run, payload["step"], total, hours, pmd["seen"], pmd["unseen"],
+                     bow["pmd"] / bow["no_motion_pmd"], recipe,
+                     f" of {train.steps:,}" if payload["step"] < train.steps else ""))
     steps = np.array([r[2] for r in rows], dtype=float)
-    lines = ["| checkpoint | its steps x 4 | steps x 4 in all | CPU-hours in all | seen | unseen |",
-             "|---|---|---|---|---|---|"]
-    lines += [f"| `{r[0]}` | {r[1]:,} | {r[2]:,} | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} |" for r in rows]
+    lines = ["| checkpoint | its steps x 4 | lr | posed targets | seed | init_mix | steps x 4 in all "
+             "| CPU-hours in all | seen | unseen | bow, of no motion |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [f"| `{r[0]}` | {r[1]:,}{r[8]} | {' | '.join(map(str, r[7]))} | {r[2]:,} | {r[3]:.2f} "
+              f"| {r[4]:.2f} | {r[5]:.2f} | {r[6]:.3f} |" for r in rows]
     lines += ["", "| split | fit PMD = a steps^-b | steps x 4 for the target | for the paper's figure |",
               "|---|---|---|---|"]
     for col, split in ((4, "seen"), (5, "unseen")):
@@ -52,5 +61,10 @@ if __name__ == "__main__":
     text = main()
     out = Path(__file__).with_suffix(".md")
     out.write_text("# lart_small's learning curve\n\nWritten by `python benchmarks/learning_curve.py` "
-                   "(PMD x 1e-4, release evaluation, 128 samples per split).\n\n" + text + "\n")
+                   "(PMD x 1e-4, release evaluation, 128 samples per split). Each row is one run of the chain, "
+                   "trained from scratch (the first) or as a fine-tune of the row above, on fresh samples (its seed), with the settings shown: "
+                   "the learning rate, the share of targets standing in a pose of their own rather than "
+                   "at rest, and the share of the start's weights mixed back into the release "
+                   "(`init_mix`); \"4,700 of 5,500\" is a run stopped early for time (`stop_at`).\n\n"
+                   + text + "\n")
     print(text)
