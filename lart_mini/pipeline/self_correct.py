@@ -19,10 +19,10 @@ Chosen on the human's seen split only, with lart_small_v12, the checkpoint shipp
 alpha = 0.4 of 0.25-1.0 (PMD 7.87 x 1e-4 against 7.90 at 0.5 and 9.74 at 1: only part of
 the self-transfer's error is the body's, and taking all of it off makes things worse), and
 the rotations (8.25 without them). On the shipped lart_small's 128 seen samples
-(`benchmarks/self_correct.md`, a 2-core EPYC) 0.4 is still the best of the same grid, and PMD
-goes 8.10 -> 7.19 (paired 95% interval of the gain [+0.57, +1.24], better on 94 of 128) and
-the face-normal error 16.0 -> 13.5 degrees; reported, not chosen on: unseen 18.02 -> 17.56,
-and with mirror averaging as well 6.71 seen and 15.69 unseen. The quadruped and the hand gain
+(`benchmarks/self_correct.md`, a 2-core EPYC) PMD goes 7.99 -> 7.04 at 0.4 (paired 95%
+interval of the gain [+0.64, +1.25], better on 99 of 128; 0.5 is now as good, 7.03) and the
+face-normal error 16.1 -> 13.5 degrees; reported, not chosen on: unseen 17.84 -> 17.24,
+and with mirror averaging as well 6.54 seen and 15.21 unseen. The quadruped and the hand gain
 little (4.19 -> 4.15 and 0.30 -> 0.28 on seen).
 
 Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, M anchors, K neighbours.
