@@ -1,12 +1,13 @@
 """The shipped lart_small's learning curve: release PMD against the training steps behind it.
 
 Follows the shipped checkpoint's lineage (`run_config.lineage`: each run config's `init_from`
-names the run it fine-tunes), reads each checkpoint's step count and its release evaluation (128 samples per
-split) with the settings its config trained it with, and fits PMD = a * steps^-b on the seen and on the unseen split (least squares in
-log-log). The fit then says how many steps x 4 samples the issue's targets (seen 3.0,
-unseen 10.0 x 1e-4) and the paper's DFAUST figures (0.41 / 1.80) would take if the curve
-held, which it need not: the points are fine-tunes that each restart the learning-rate
-schedule, and a power law fitted to a few of them is a rough guide, not a forecast.
+names the run it fine-tunes), reads each checkpoint's step count, its release evaluation (128
+samples per split) and the settings its config trained it with, and fits PMD = a * steps^-b
+on the seen and on the unseen split (least squares in log-log). The fit then says how many
+steps x 4 samples the issue's targets (seen 3.0, unseen 10.0 x 1e-4) and the paper's DFAUST
+figures (0.41 / 1.80) would take if the curve held, which it need not: the points are
+fine-tunes that each restart the learning-rate schedule, and a power law fitted to a few of
+them is a rough guide, not a forecast.
 
 Run: python benchmarks/learning_curve.py  (writes benchmarks/learning_curve.md)
 """
@@ -61,10 +62,10 @@ if __name__ == "__main__":
     text = main()
     out = Path(__file__).with_suffix(".md")
     out.write_text("# lart_small's learning curve\n\nWritten by `python benchmarks/learning_curve.py` "
-                   "(PMD x 1e-4, release evaluation, 128 samples per split). Each row is one run of the chain, "
-                   "trained from scratch (the first) or as a fine-tune of the row above, on fresh samples (its seed), with the settings shown: "
-                   "the learning rate, the share of targets standing in a pose of their own rather than "
-                   "at rest, and the share of the start's weights mixed back into the release "
-                   "(`init_mix`); \"4,700 of 5,500\" is a run stopped early for time (`stop_at`).\n\n"
-                   + text + "\n")
+                   "(PMD x 1e-4, release evaluation, 128 samples per split). Each row is one run of the "
+                   "chain, trained from scratch (the first) or as a fine-tune of the row above, on "
+                   "fresh samples (its seed), with the settings shown: the learning rate, the share "
+                   "of targets standing in a pose of their own rather than at rest, and the share of "
+                   "the start's weights mixed back into the release (`init_mix`); \"4,700 of 5,500\" "
+                   "is a run stopped early for time (`stop_at`).\n\n" + text + "\n")
     print(text)
