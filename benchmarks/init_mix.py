@@ -26,7 +26,9 @@ from lart_mini.network.losses import pmd
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.weight_mix import released_model
 
-GRID = (0.0, 0.25, 0.5)  # fixed before the session-15 fine-tune ran
+# 0 / 0.25 / 0.5 was fixed before the session-15 fine-tune ran; 0.75 was added after the
+# session-19 one chose 0.5, the grid's edge, and before the next fine-tune runs
+GRID = (0.0, 0.25, 0.5, 0.75)
 SEED = 1                  # the release evaluation draws seed 0
 
 
