@@ -6,9 +6,9 @@ becomes a right kick). So the model can be asked twice: once as given, once with
 driving sequence and the target mirrored (x -> -x, data_gen's left is +X), its answer
 mirrored back. The trained model is not exactly symmetric, and the two answers err
 differently; their mean errs less. On the shipped lart_small's 128 seen samples (a 2-core
-EPYC, benchmarks/mirror_average.md) PMD goes 7.99 -> 7.67 x 1e-4 (paired 95% interval of
-the gain [+0.17, +0.46]; 8.81 -> 8.35 for lart_small_v12, where it was chosen) and the
-face-normal error 16.1 -> 14.8 degrees, for twice the time of one transfer. The quadruped's
+EPYC, benchmarks/mirror_average.md) PMD goes 7.95 -> 7.65 x 1e-4 (paired 95% interval of
+the gain [+0.16, +0.44]; 8.81 -> 8.35 for lart_small_v12, where it was chosen) and the
+face-normal error 16.0 -> 14.7 degrees, for twice the time of one transfer. The quadruped's
 model gains nothing from it (4.19 -> 4.19).
 
 The average is exactly mirror-equivariant, whatever the model: mirroring the inputs
