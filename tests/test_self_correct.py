@@ -144,5 +144,5 @@ def test_evaluate_bodies_and_the_cli_score_the_corrected_model(tmp_path):
         assert cli(["evaluate", "--splits", "seen", "--samples", "2", "--json", str(out), *flags]) == 0
         reports[bool(flags)] = json.loads(out.read_text())
     assert reports[True]["self_correct"] and not reports[False]["self_correct"]
-    # the shipped model gains on the first two seen samples (as on 99 of the 128 in benchmarks/self_correct.md)
+    # the shipped model gains on the first two seen samples (as on 101 of the 128 in benchmarks/self_correct.md)
     assert reports[True]["results"][0]["pmd"] < reports[False]["results"][0]["pmd"]

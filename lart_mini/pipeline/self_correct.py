@@ -19,10 +19,10 @@ Chosen on the human's seen split only, with lart_small_v12, the checkpoint shipp
 alpha = 0.4 of 0.25-1.0 (PMD 7.87 x 1e-4 against 7.90 at 0.5 and 9.74 at 1: only part of
 the self-transfer's error is the body's, and taking all of it off makes things worse), and
 the rotations (8.25 without them). On the shipped lart_small's 128 seen samples
-(`benchmarks/self_correct.md`, a 2-core EPYC) PMD goes 7.99 -> 7.04 at 0.4 (paired 95%
-interval of the gain [+0.64, +1.25], better on 99 of 128; 0.5 is now as good, 7.03) and the
-face-normal error 16.1 -> 13.5 degrees; reported, not chosen on: unseen 17.84 -> 17.24,
-and with mirror averaging as well 6.54 seen and 15.21 unseen. The quadruped and the hand gain
+(`benchmarks/self_correct.md`, a 2-core EPYC) PMD goes 7.95 -> 7.00 at 0.4 (paired 95%
+interval of the gain [+0.65, +1.24], better on 101 of 128; 0.5 is now a shade lower, 6.98)
+and the face-normal error 16.0 -> 13.4 degrees; reported, not chosen on: unseen 17.49 ->
+16.88, and with mirror averaging as well 6.52 seen and 15.05 unseen. The quadruped and the hand gain
 little (4.19 -> 4.15 and 0.30 -> 0.28 on seen).
 
 Dimensions: B batch, T frames, N1 driving vertices, N2 target vertices, M anchors, K neighbours.
