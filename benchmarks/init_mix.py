@@ -10,7 +10,7 @@ its 95% bootstrap interval, and the paired difference to w = 0 sample by sample.
 
 Run: python benchmarks/init_mix.py RUN_FOLDER [--samples 128]
      (RUN_FOLDER holds the fine-tune's last.pt; its config's init_from is the other point).
-Writes benchmarks/init_mix.md.
+Writes benchmarks/init_mix.md, or --out PATH (a study's run).
 """
 from __future__ import annotations
 
@@ -46,6 +46,20 @@ def per_sample_pmd(model, samples: int, batch_size: int = 8) -> np.ndarray:
     return np.array(out)
 
 
+def score_cells(score: np.ndarray, base: np.ndarray) -> str:
+    """One setting's table cells: mean PMD x 1e-4 [95% CI] | paired gain over `base` [95% CI] | samples better |.
+
+    score, base: (S,) per-sample PMD (m^2) of this setting and of the one it is compared with,
+    on the same samples.
+    """
+    s = score * 1e4
+    lo, hi = bootstrap_ci(s)
+    gain = (base - score) * 1e4
+    glo, ghi = bootstrap_ci(gain)
+    return (f"{s.mean():.3f} [{lo:.2f}, {hi:.2f}] | {gain.mean():+.3f} [{glo:+.2f}, {ghi:+.2f}] "
+            f"| {int((gain > 0).sum())} of {len(score)} |")
+
+
 def main(run: Path, samples: int) -> str:
     scores = {}
     for w in GRID:
@@ -57,12 +71,7 @@ def main(run: Path, samples: int) -> str:
              "| init_mix w | PMD x 1e-4 [95% CI] | paired gain over w = 0 [95% CI] | samples better |",
              "|---|---|---|---|"]
     for w in GRID:
-        s = scores[w] * 1e4
-        lo, hi = bootstrap_ci(s)
-        gain = (scores[0.0] - scores[w]) * 1e4
-        glo, ghi = bootstrap_ci(gain)
-        lines.append(f"| {w} | {s.mean():.3f} [{lo:.2f}, {hi:.2f}] | {gain.mean():+.3f} [{glo:+.2f}, {ghi:+.2f}] "
-                     f"| {int((gain > 0).sum())} of {samples} |")
+        lines.append(f"| {w} | {score_cells(scores[w], scores[0.0])}")
     lines += ["", f"Chosen (argmin of the mean): **init_mix = {best}**."]
     return "\n".join(lines)
 
@@ -71,9 +80,10 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", type=Path)
     parser.add_argument("--samples", type=int, default=128)
+    parser.add_argument("--out", type=Path, default=Path(__file__).with_suffix(".md"),
+                        help="where the table goes (default benchmarks/init_mix.md, the shipped run's)")
     args = parser.parse_args()
     text = main(args.run, args.samples)
-    out = Path(__file__).with_suffix(".md")
-    out.write_text("# Choosing init_mix for the shipped fine-tune\n\nWritten by "
+    args.out.write_text("# Choosing init_mix for the shipped fine-tune\n\nWritten by "
                    f"`python benchmarks/init_mix.py {args.run} --samples {args.samples}`.\n\n" + text + "\n")
     print(text)

@@ -20,10 +20,10 @@ import torch
 
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.pipeline.checkpoint import checkpoint_path, load_model, read_checkpoint
-from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.run_config import lineage
+from lart_mini.pipeline.weight_mix import mix_weights
 
-from init_mix import SEED, per_sample_pmd  # benchmarks/init_mix.py, beside this script
+from init_mix import SEED, per_sample_pmd, score_cells  # benchmarks/init_mix.py, beside this script
 
 GRID = (1, 2, 3, 4, 6)   # fixed before the run (session 20)
 
@@ -31,13 +31,9 @@ GRID = (1, 2, 3, 4, 6)   # fixed before the run (session 20)
 def soup(names: list[str]):
     """A model whose floating-point weights are the uniform mean of checkpoints `names` (same network)."""
     model, _ = load_model(checkpoint_path(f"{names[0]}.pt"))
-    total = {k: v.clone() for k, v in model.state_dict().items()}
-    for name in names[1:]:
-        other = read_checkpoint(checkpoint_path(f"{name}.pt"))["model"]
-        for k, v in total.items():
-            if v.is_floating_point():
-                v += other[k].to(v.dtype)
-    model.load_state_dict({k: v / len(names) if v.is_floating_point() else v for k, v in total.items()})
+    # a running mean: after the i-th checkpoint mixed in at 1/i the weights are the mean of the first i
+    for i, name in enumerate(names[1:], start=2):
+        mix_weights(model, read_checkpoint(checkpoint_path(f"{name}.pt"))["model"], 1 / i)
     return model.eval()
 
 
@@ -54,13 +50,8 @@ def main(samples: int) -> str:
              "| K | checkpoints averaged | PMD [95% CI] | gain over K = 1 [95% CI] | samples better |",
              "|---|---|---|---|---|"]
     for k in GRID:
-        s = scores[k] * 1e4
-        lo, hi = bootstrap_ci(s)
-        gain = (scores[1] - scores[k]) * 1e4
-        glo, ghi = bootstrap_ci(gain)
         names = ", ".join(f"`{n}`" for n in chain[:k])
-        lines.append(f"| {k} | {names} | {s.mean():.3f} [{lo:.2f}, {hi:.2f}] | {gain.mean():+.3f} "
-                     f"[{glo:+.2f}, {ghi:+.2f}] | {int((gain > 0).sum())} of {samples} |")
+        lines.append(f"| {k} | {names} | {score_cells(scores[k], scores[1])}")
     lines += ["", f"Argmin of the mean: **K = {best}**."]
     return "\n".join(lines)
 
