@@ -15,7 +15,8 @@ from lart_mini.network.encoder import IN_EPS, vertex_instance_norm
 from lart_mini.network.streaming import RunningStats, chunks
 
 CHUNKS = (1, 7, 16, 1000)
-VARIANTS = ({}, {"norm_weights": "vertex"}, {"use_attention": False, "use_temporal": False, "temporal_embedding": False})
+VARIANTS = ({}, {"norm_weights": "vertex"}, {"output": "absolute"},
+            {"use_attention": False, "use_temporal": False, "temporal_embedding": False})
 TIGHT = dict(rtol=1e-10, atol=1e-10)
 
 

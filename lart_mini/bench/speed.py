@@ -92,7 +92,8 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
     # temporal mixing, C numbers a frame, is repeated where windows overlap) ...
     flops = model_flops(model.config, N1, size, T)["total"]
     # ... and what `transfer` really multiplies: less, since the decoder's first layer is
-    # applied to the attention's K values instead of N2 latents (`streaming.decode_folded`).
+    # applied to the attention's K values instead of N2 latents, and each decoder block's
+    # output Linears are merged with the Linear after it (`streaming`).
     executed = transfer_matmul_flops(model, driving, target)
     return {"n2": size, "n1": N1, "frames": T, "ms_per_frame": seconds / T * 1000,
             "peak_mib": peak, "rss_before_mib": (rss_before or 0) / 1024 if not cuda else None,

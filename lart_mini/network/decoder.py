@@ -88,7 +88,10 @@ class SPAdaINDecoder(nn.Module):
 
     def finish(self, x: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
         """The head: the last block's output x (B, T, N2, width) -> coordinates (B, T, N2, 3), metres."""
-        out = self.head(x)  # (B, T, N2, 3)
+        return self.coordinates(self.head(x), xyz)
+
+    def coordinates(self, out: torch.Tensor, xyz: torch.Tensor) -> torch.Tensor:
+        """The head's output (B, T, N2, 3) -> coordinates (B, T, N2, 3), metres."""
         if self.output == "offset":
             return xyz + out
         return 2 * torch.tanh(out)  # NPT: coordinates within (-2, 2) m

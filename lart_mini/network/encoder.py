@@ -85,16 +85,40 @@ class VertexEncoder(nn.Module):
             FloatTensor of shape (B, N, C) or (B, T, N, C), non-negative features.
         """
         if stats is not None:
-            mean, rstd = stats[-1]
-            return ((self.linear_output(xyz, stats, len(self.layers) - 1) - mean) * rstd).relu_()
+            x = self.linear_output(xyz, stats[:-1], len(self.layers) - 1, raw=False)
+            return normalised_linear(self.layers[-1], x, *stats[-1])
         x = xyz
         for layer in self.layers:
             x = vertex_instance_norm(layer(x), weights=weights).relu_()  # (..., N, width); in place: the norm output is fresh
         return x
 
-    def linear_output(self, xyz: torch.Tensor, stats: list, depth: int) -> torch.Tensor:
-        """Layer `depth`'s Linear output (..., N, width), the norms before it taken from `stats`."""
+    def linear_output(self, xyz: torch.Tensor, stats: list, depth: int, raw: bool = True) -> torch.Tensor:
+        """Layer `depth`'s Linear output (..., N, width), the norms before it taken from `stats`.
+
+        raw=False: the input of layer `depth` instead (the previous layer's normalised ReLU).
+        """
         x = xyz
         for layer, (mean, rstd) in zip(self.layers[:depth], stats):
-            x = ((layer(x) - mean) * rstd).relu_()  # (..., N, width)
-        return self.layers[depth](x)
+            x = normalised_linear(layer, x, mean, rstd)  # (..., N, width)
+        return self.layers[depth](x) if raw else x
+
+
+def normalised_linear(layer: nn.Linear, x: torch.Tensor, mean: torch.Tensor, rstd: torch.Tensor) -> torch.Tensor:
+    """ReLU((layer(x) - mean) * rstd) for a bias-free `layer`, with statistics known beforehand.
+
+    The norm is folded into the weights, (x W^T - mean) rstd = x (W^T rstd) - mean rstd, so
+    one batched matrix product with a bias replaces a product and two passes over its output.
+
+    Args:
+        layer: a bias-free Linear (in -> W). x: FloatTensor of shape (..., S, in).
+        mean, rstd: FloatTensors of shape (..., 1, W), the norm's statistics (leading dims
+            broadcastable to x's).
+
+    Returns:
+        FloatTensor of shape (..., S, W).
+    """
+    *lead, S, width_in = x.shape
+    W = layer.out_features
+    weight = (layer.weight.T * rstd).expand(*lead, width_in, W).reshape(-1, width_in, W)  # (M, in, W)
+    shift = (-mean * rstd).expand(*lead, 1, W).reshape(-1, 1, W)  # (M, 1, W)
+    return torch.baddbmm(shift, x.reshape(-1, S, width_in), weight).view(*lead, S, -1).relu_()

@@ -47,7 +47,8 @@ class SPAdaIN(nn.Module):
 
     def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None,
                 modulation: tuple[torch.Tensor, torch.Tensor] | None = None,
-                stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+                stats: tuple[torch.Tensor, torch.Tensor] | None = None,
+                out: torch.Tensor | None = None) -> torch.Tensor:
         """Modulate x by the target coordinates.
 
         Args:
@@ -59,9 +60,10 @@ class SPAdaIN(nn.Module):
             stats: the norm's (mean, 1 / std), each (B, T, 1, C), worked out over the whole
                 mesh beforehand, or None to take them from x: x may then be a chunk of the
                 mesh's vertices (`streaming`), with xyz, weights and modulation the same chunk's.
+            out: None, or a (B, T, N2, C) tensor (a view is fine) to write the result into.
 
         Returns:
-            FloatTensor of shape (B, T, N2, C).
+            FloatTensor of shape (B, T, N2, C) (`out` when given).
         """
         if self.normalize:
             if stats is None:
@@ -70,7 +72,7 @@ class SPAdaIN(nn.Module):
                 x = (x - stats[0]) * stats[1]  # (B, T, N2, C)
         scale, shift = modulation if modulation is not None else self.modulation(xyz)
         # addcmul: one pass over x instead of a multiply and an add (x is the large tensor)
-        return torch.addcmul(shift, x, scale)  # (B, T, N2, C)
+        return torch.addcmul(shift, x, scale, out=out)  # (B, T, N2, C)
 
 
 class SPAdaINResBlock(nn.Module):
@@ -138,3 +140,41 @@ class SPAdaINResBlock(nn.Module):
         main = self.conv2(self.norm2(main, xyz, weights, m2, stats[0]).relu_())  # (B, T, N2, C)
         shortcut = self.conv_res(self.norm_res(x, xyz, weights, m_res, stats[1]).relu_())  # (B, T, N2, C)
         return main.add_(shortcut)  # in place: a Linear's output is not needed by its backward
+
+    def fused_output(self, after: nn.Linear) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The Linear `after` (the next projection, or the head) folded into the two output Linears.
+
+        The block's output is conv2(a) + conv_res(b) and goes straight into `after`, all
+        linear: after(conv2(a) + conv_res(b)) = [A W2, A W_res] [a; b] + A (b2 + b_res) + b_A.
+        One matrix product of width 2C -> out then replaces three (C -> C twice, then C -> out).
+
+        Returns:
+            (weight (out, 2 C), bias (out,) or None), for `fused_second_half`.
+        """
+        weight = torch.cat([after.weight @ self.conv2.weight, after.weight @ self.conv_res.weight], dim=1)
+        biases = [b for b in (self.conv2.bias, self.conv_res.bias) if b is not None]
+        bias = after.weight @ sum(biases) if biases else None
+        if after.bias is not None:
+            bias = after.bias if bias is None else bias + after.bias
+        return weight, bias
+
+    def fused_second_half(self, x: torch.Tensor, main: torch.Tensor, xyz: torch.Tensor,
+                          modulations: tuple, stats: tuple, fused: tuple) -> torch.Tensor:
+        """after(second_half(x, main, ...)), `after` folded in by `fused_output` (inference only).
+
+        Args:
+            x, main: FloatTensor of shape (B, T, S, C), the block's input and `first_half(x)`.
+            xyz: (B, 1, S, 3). modulations, stats: as `second_half`, weights not used
+                (`stats` given, or a block that does not normalise).
+            fused: `fused_output(after)`.
+
+        Returns:
+            FloatTensor of shape (B, T, S, out).
+        """
+        m2, m_res = modulations
+        C = x.shape[-1]
+        both = main.new_empty(*main.shape[:-1], 2 * C)  # [a; b], each written in place
+        self.norm2(main, xyz, None, m2, stats[0], out=both[..., :C])
+        self.norm_res(x, xyz, None, m_res, stats[1], out=both[..., C:])
+        weight, bias = fused
+        return nn.functional.linear(both.relu_(), weight, bias)  # (B, T, S, out)

@@ -15,6 +15,13 @@ of per-chunk means and sums of squares, as stable as the two-pass formula); the 
 reads it. Between norms every operation is per vertex, so chunks are independent there.
 The result equals `SPAdaINDecoder.forward` up to float rounding (sums in another order).
 
+Two products are also regrouped, since nothing nonlinear lies between their factors: each
+block's two output Linears and the Linear after the block (the next projection, or the
+head) become one product (`SPAdaINResBlock.fused_output`), and the decoder's first Linear
+is applied to the attention's values instead of to each vertex's latent (`decode_folded`).
+On the shipped model that takes the matrix products per target vertex and frame from
+387,000 to 254,000 multiply-adds.
+
 Glossary: B batch, T frames, N2 target vertices, S vertices of a chunk, W a layer's width.
 """
 from __future__ import annotations
@@ -50,9 +57,12 @@ class RunningStats:
             mean = x.mean(dim=-2, keepdim=True)  # (B, T, 1, W)
             m2 = (x - mean).square_().sum(dim=-2, keepdim=True)
         else:
+            # The weighted sums over vertices as matrix products (w^T x): one read of x each,
+            # where a multiply then a sum would write and read an x-sized product too.
+            w_row = weights.transpose(-1, -2)  # (B, 1, 1, S)
             total = weights.sum(dim=-2, keepdim=True)  # (B, 1, 1, 1)
-            mean = (weights * x).sum(dim=-2, keepdim=True) / total
-            m2 = (weights * (x - mean).square_()).sum(dim=-2, keepdim=True)
+            mean = torch.matmul(w_row, x) / total  # (B, T, 1, W)
+            m2 = torch.matmul(w_row, (x - mean).square_())  # (B, T, 1, W)
         if self.mean is None:
             self.total, self.mean, self.m2 = total, mean, m2
             return
@@ -104,12 +114,17 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
         return out
 
     # `produce(sl)` gives the current block's input on a chunk; it grows per block until a
-    # norm forces a pass, then restarts from the tensor that pass wrote.
+    # norm forces a pass, then restarts from the tensors that pass wrote. What follows each
+    # block (the next projection, or the head) is folded into its output Linears.
     produce = first
     for i, (block, mods) in enumerate(zip(decoder.blocks, modulations)):
+        after = decoder.projections[i + 1] if i + 1 < len(decoder.blocks) else decoder.head
+        fused = block.fused_output(after)
         if not block.norm1.normalize:  # no statistics needed: stays per vertex, fused
-            produce = (lambda sl, f=produce, b=block, m=mods:
-                       b(f(sl), xyz4[:, :, sl], None, cut(m, sl)))
+            def produce(sl, f=produce, b=block, m=mods, fused=fused):
+                x, m = f(sl), cut(m, sl)
+                main = b.first_half(x, xyz4[:, :, sl], None, m[0])
+                return b.fused_second_half(x, main, xyz4[:, :, sl], m[1:], (None, None), fused)
         else:
             x_stats, main_stats = RunningStats(), RunningStats()
             x = run(produce, x_stats)  # (B, T, N2, W): the block's input
@@ -117,11 +132,9 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
             main = run(lambda sl, b=block, m=mods: b.first_half(x[:, :, sl], xyz4[:, :, sl], None, cut(m, sl)[0], sx),
                        main_stats)
             sm = main_stats.result()
-            produce = (lambda sl, b=block, m=mods, x=x, main=main, sx=sx, sm=sm:
-                       b.second_half(x[:, :, sl], main[:, :, sl], xyz4[:, :, sl], None, cut(m, sl)[1:], (sm, sx)))
-        if i + 1 < len(decoder.blocks):
-            produce = lambda sl, f=produce, p=decoder.projections[i + 1]: p(f(sl))  # noqa: E731
-    return run(lambda sl: decoder.finish(produce(sl), xyz4[:, :, sl]))
+            produce = (lambda sl, b=block, m=mods, x=x, main=main, sx=sx, sm=sm, fused=fused:
+                       b.fused_second_half(x[:, :, sl], main[:, :, sl], xyz4[:, :, sl], cut(m, sl)[1:], (sm, sx), fused))
+    return run(lambda sl: decoder.coordinates(produce(sl), xyz4[:, :, sl]))
 
 
 def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk: int) -> torch.Tensor:
@@ -150,17 +163,58 @@ def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk
     C = codes.shape[-1]
     w_z, w_xyz = first.weight[:, :C], first.weight[:, C:]  # (W, C), (W, 3)
     pose = codes @ w_z.T  # (B, T, W): W_z times the pose code, once per frame
-    values = None if attention is None else frames.values @ w_z.T  # (B, T, K, W)
     B = target.xyz.shape[0]
+    if attention is not None:
+        keys, values = shared_query_operands(attention, frames.keys, frames.values @ w_z.T)
 
     def first_layer(sl: slice) -> torch.Tensor:  # the first Linear's output on the chunk, (B, T, S, W)
         base = pose[:, :, None] + torch.addmm(first.bias, target.xyz[:, sl].flatten(0, 1), w_xyz.T).view(
             B, 1, sl.stop - sl.start, -1)  # (B, T, S, W)
         if attention is None:
             return base
-        return attention.attend(target.queries[:, sl], frames.keys, values, base)
+        return attend_shared_queries(target.queries[:, sl], keys, values, base)
 
     return stream(decoder, first_layer, target.xyz, target.weights, target.modulations, chunk)
+
+
+def shared_query_operands(attention, keys: torch.Tensor, values: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Keys and values laid out once per call for `attend_shared_queries`.
+
+    Args:
+        attention: the `CrossAttention` (its gamma). keys: (B, T, K, D). values: (B, T, K, W).
+
+    Returns:
+        (keys as (B, D, T K), scaled by 1 / sqrt(D); values (B, T, K, W) times gamma).
+    """
+    B, T, K, D = keys.shape
+    keys = (keys * D ** -0.5).permute(0, 3, 1, 2).reshape(B, D, T * K)  # (B, D, T K)
+    return keys, values * attention.gamma  # (B, T, K, W)
+
+
+def attend_shared_queries(q: torch.Tensor, keys: torch.Tensor, values: torch.Tensor,
+                          base: torch.Tensor) -> torch.Tensor:
+    """base + gamma softmax(q k^T / sqrt(D)) v, for one set of queries shared by every frame.
+
+    `CrossAttention.attend`'s result (up to float rounding), faster at inference: the
+    target is static, so all T frames' logits come from one matrix product of the queries
+    with every frame's keys side by side, and each frame's weighted values are accumulated
+    into `base` in place, where `scaled_dot_product_attention` would copy the queries T
+    times, check for masked rows and add to the pose code in another pass.
+
+    Args:
+        q: FloatTensor of shape (B, S, D), S target vertices' queries.
+        keys, values: `shared_query_operands` of the frames' keys and values, (B, D, T K)
+            and (B, T, K, W).
+        base: FloatTensor of shape (B, T, S, W), written in place.
+
+    Returns:
+        base, now (B, T, S, W).
+    """
+    B, T, K, _ = values.shape
+    weights = torch.bmm(q, keys).view(B, q.shape[1], T, K).softmax(dim=-1)  # (B, S, T, K)
+    for t in range(T):
+        base[:, t].baddbmm_(weights[:, :, t], values[:, t])  # (B, S, W)
+    return base
 
 
 def encoder_statistics(encoder, xyz: torch.Tensor, weights: torch.Tensor | None, chunk: int,

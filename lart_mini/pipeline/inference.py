@@ -23,6 +23,11 @@ PRETRAINED = "lart_small.pt"
 #: vertices 100 against 110, 28,000 vertices 311 against 611 (chunks of 256 to 2,048 were
 #: within 13% of the best).
 DECODE_CHUNK = 1024
+#: Driving frames encoded in one call by `transfer`. Each frame's farthest-point sampling of
+#: its attention keys is 256 small sequential steps, so the steps' fixed cost is shared by
+#: every frame of a call: 9 SMPL-sized frames at once took 30 ms on the 2-core EPYC,
+#: 3 at a time 52 ms. The memory is that of a vertex chunk of these frames (16 MB at 1,024).
+ENCODE_FRAMES = 16
 
 
 def pretrained_for(domain: str = "human") -> Path:
@@ -90,7 +95,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     attended and decoded once, from its blended code, `vertex_chunk` target vertices at a
     time (`LART.decode_in_chunks`: the norms still see the whole mesh). Inputs are centred
     on their bounding-box centres (the training protocol). Memory is that of
-    `frames_per_pass` frames, whatever T: linear in N2.
+    `frames_per_pass` frames (and of a vertex chunk of `ENCODE_FRAMES` driving frames),
+    whatever T: linear in N2.
 
     Args:
         driving: FloatTensor of shape (T, N1, 3) or (B, T, N1, 3), metres.
@@ -157,8 +163,9 @@ def _transfer_centred(model: LART, driving: torch.Tensor, target: torch.Tensor, 
     device, dtype = driving.device, driving.dtype
     length = min(window, T)  # every window has this length (the last is flush with the end)
     # Each frame's own work, in chunks so memory stays that of a chunk.
-    frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + frames_per_pass], vertex_chunk)
-                                for s in range(0, T, frames_per_pass)])
+    per_call = max(frames_per_pass, ENCODE_FRAMES)
+    frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + per_call], vertex_chunk)
+                                for s in range(0, T, per_call)])
     prepared = model.prepare_target(target, chunk=vertex_chunk)
     # The temporal mixing, window by window, blended into one code per frame: (B, T, C).
     codes = torch.zeros(B, T, model.config.channels, device=device, dtype=dtype)
