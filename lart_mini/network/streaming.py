@@ -20,7 +20,7 @@ block's two output Linears and the Linear after the block (the next projection, 
 head) become one product (`SPAdaINResBlock.fused_output`), and the decoder's first Linear
 is applied to the attention's values instead of to each vertex's latent (`decode_folded`).
 On the shipped model that takes the matrix products per target vertex and frame from
-387,000 to 254,000 multiply-adds.
+about 389,000 to 255,000 multiply-adds.
 
 Glossary: B batch, T frames, N2 target vertices, S vertices of a chunk, W a layer's width.
 """
