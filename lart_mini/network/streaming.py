@@ -101,20 +101,21 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
     def cut(mods, sl):  # a block's modulations restricted to the chunk's vertices (views)
         return tuple(tuple(m[:, :, sl] for m in pair) for pair in mods)
 
-    def run(fn: Callable[[slice], torch.Tensor], stats: RunningStats | None = None) -> torch.Tensor:
-        """fn over every chunk into one (B, T, N2, W) tensor, feeding `stats` on the way."""
-        out = None
+    def run(fn: Callable[[slice], torch.Tensor], stats: RunningStats | None = None) -> dict:
+        """fn over every chunk, feeding `stats` on the way: {chunk's first vertex: (B, T, S, W)}.
+
+        Kept chunk by chunk, as the next pass reads them: one (B, T, N2, W) tensor would
+        cost a copy of every chunk into it.
+        """
+        out = {}
         for sl in parts:
-            y = fn(sl)  # (B, T, S, W)
-            if out is None:
-                out = y.new_empty(*y.shape[:2], xyz.shape[1], y.shape[-1])
-            out[:, :, sl] = y
+            out[sl.start] = y = fn(sl)  # (B, T, S, W)
             if stats is not None:
                 stats.add(y, None if w is None else w[:, :, sl])
         return out
 
     # `produce(sl)` gives the current block's input on a chunk; it grows per block until a
-    # norm forces a pass, then restarts from the tensors that pass wrote. What follows each
+    # norm forces a pass, then restarts from the chunks that pass kept. What follows each
     # block (the next projection, or the head) is folded into its output Linears.
     produce = first
     for i, (block, mods) in enumerate(zip(decoder.blocks, modulations)):
@@ -127,14 +128,15 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
                 return b.fused_second_half(x, main, xyz4[:, :, sl], m[1:], (None, None), fused)
         else:
             x_stats, main_stats = RunningStats(), RunningStats()
-            x = run(produce, x_stats)  # (B, T, N2, W): the block's input
+            x = run(produce, x_stats)  # the block's input, chunk by chunk
             sx = x_stats.result()
-            main = run(lambda sl, b=block, m=mods: b.first_half(x[:, :, sl], xyz4[:, :, sl], None, cut(m, sl)[0], sx),
+            main = run(lambda sl, b=block, m=mods: b.first_half(x[sl.start], xyz4[:, :, sl], None, cut(m, sl)[0], sx),
                        main_stats)
             sm = main_stats.result()
             produce = (lambda sl, b=block, m=mods, x=x, main=main, sx=sx, sm=sm, fused=fused:
-                       b.fused_second_half(x[:, :, sl], main[:, :, sl], xyz4[:, :, sl], cut(m, sl)[1:], (sm, sx), fused))
-    return run(lambda sl: decoder.coordinates(produce(sl), xyz4[:, :, sl]))
+                       b.fused_second_half(x[sl.start], main[sl.start], xyz4[:, :, sl], cut(m, sl)[1:], (sm, sx), fused))
+    out = run(lambda sl: decoder.coordinates(produce(sl), xyz4[:, :, sl]))
+    return torch.cat([out[sl.start] for sl in parts], dim=2)  # (B, T, N2, 3)
 
 
 def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk: int) -> torch.Tensor:
