@@ -133,6 +133,8 @@ def test_bench_speed_reports_ratios_measured_in_one_run(tmp_path):
     assert all(v >= 1 for v in turns["spread"].values())
     assert ref["ms_per_1000_vs_reference"] == 1.0 and 0 < ref["gemm_share"] == ref["gflops"] / result["gemm_gflops"]
     assert ref["executed_gflop_per_frame"] > 0 and ref["executed_gemm_share"] == ref["executed_gflops"] / result["gemm_gflops"]
+    assert sorted(result["stages"]) == ["decoding", "driving frames", "key sampling", "surface weights", "target"]
+    assert all(v > 0 for v in result["stages"].values())
     saved = json.loads((tmp_path / "bench-speed.json").read_text())
     assert saved["machine"]["cpu"] and saved["machine"]["threads"] >= 1
     assert f"x{result['speedup_vs_peer']:.1f} faster" in (tmp_path / "bench-speed.md").read_text()

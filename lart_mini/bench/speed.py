@@ -102,7 +102,7 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
             "executed_gflop_per_frame": executed / T / 1e9, "executed_gflops": executed / seconds / 1e9}
 
 
-MATMULS = ("aten::mm", "aten::addmm", "aten::bmm")
+MATMULS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
 
 
 def transfer_matmul_flops(model, driving: torch.Tensor, target: torch.Tensor) -> int:

@@ -89,6 +89,7 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
             "executed_gflop_per_frame": sp.transfer_matmul_flops(peer_model, driving, target) / T / 1e9,
             "params_millions": sum(p.numel() for p in peer_model.parameters()) / 1e6}
     layers = sp.dominant_layers(model, driving[None, :3], target[None])
+    stages = stage_times(model, driving, target, rounds=repeats + 1)
     ref = next(r for r in lart if r["n2"] == reference)
     for r in lart:
         r["gemm_share"] = r["gflops"] / gemm
@@ -98,7 +99,7 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
                           "python": platform.python_version(), "device": "cpu"},
               "frames": frames, "repeats": repeats, "reference": reference, "gemm_gflops": gemm, "lart": lart, "npt_size_peer": peer,
               "in_turns": turns, "speedup_vs_peer": turns["ms_per_frame"]["peer"] / turns["ms_per_frame"]["lart"],
-              "dominant_layers": layers,
+              "dominant_layers": layers, "stages": stages,
               "memory_fit": _linear_fit(lart),
               "wall_s": time.perf_counter() - start}
     with atomic_open(out / "bench-speed.json") as fh:
@@ -107,6 +108,45 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
         fh.write(markdown(result).encode())
     inputs.unlink()
     return result
+
+
+def stage_times(model: LART, driving: torch.Tensor, target: torch.Tensor, rounds: int) -> dict:
+    """ms per output frame of `transfer`'s stages, as `inference._transfer_centred` runs them (medians of `rounds`).
+
+    "driving frames": each frame's encoding (`LART.encode_frames`, `ENCODE_FRAMES` at a
+    time), of which "surface weights" (the k-d tree spacing, `density.surface_weights`) and
+    "key sampling" (farthest points) are parts; "target": `prepare_target`, once for all
+    frames; "decoding": attention and decoder, `frames_per_pass` frames at a time (with the
+    temporal mixing, a few hundred numbers a frame). Outside torch's operators, so the
+    profiler's shares do not show the k-d tree.
+
+    Args:
+        driving: (T, N1, 3), target: (N2, 3), metres, as `transfer` takes them.
+    """
+    from lart_mini.network.losses import centre
+    from lart_mini.pipeline.inference import DECODE_CHUNK, ENCODE_FRAMES
+
+    drv, tgt = centre(driving[None]), centre(target[None])
+    T, per, chunk = drv.shape[1], 3, DECODE_CHUNK
+    starts = range(0, T, ENCODE_FRAMES)
+    parts = {
+        "driving frames": lambda: [model.encode_frames(drv[:, s:s + ENCODE_FRAMES], chunk) for s in starts],
+        "surface weights": lambda: [model.surface_weights(drv[:, s:s + ENCODE_FRAMES]) for s in starts],
+        "key sampling": lambda: [None if model.attention is None else model.attention.key_indices(drv[:, s:s + ENCODE_FRAMES])
+                                 for s in starts],
+        "target": lambda: model.prepare_target(tgt, chunk=chunk),
+    }
+    times = {name: [] for name in [*parts, "decoding"]}
+    with torch.inference_mode():
+        frames = model.encode_frames(drv, chunk)
+        prepared = model.prepare_target(tgt, chunk=chunk)
+        codes = model.window_codes(frames)  # one window's codes: the decoding's cost does not depend on them
+        decode = lambda: [model.decode_in_chunks(frames.frames(s, s + per), prepared, codes[:, s:s + per], chunk)  # noqa: E731
+                          for s in range(0, T, per)]
+        for _ in range(rounds):
+            for name, fn in [*parts.items(), ("decoding", decode)]:
+                times[name].append(sp.time_once(fn) / T * 1000)
+    return {name: statistics.median(v) for name, v in times.items()}
 
 
 def in_turns(models: dict, driving: torch.Tensor, target: torch.Tensor, rounds: int) -> dict:
@@ -167,7 +207,8 @@ def markdown(r: dict) -> str:
     lines += ["", "*Model GFLOP*: the matrix multiplies of the model's layers, each output frame once "
               "(`bench.flops.model_flops`). *Executed*: what `transfer` multiplies (torch.profiler): the decoder's "
               "first layer is applied to the attention's K values and to each frame's pose code instead of to "
-              "every vertex's latent, and the chunked encoder recomputes its narrow first layers."]
+              "every vertex's latent, each decoder block's output Linears are merged with the Linear after it "
+              "(`network.streaming`), and the chunked encoder recomputes its narrow first layers."]
     p, turns = r["npt_size_peer"], r["in_turns"]
     spread = ", ".join(f"{k} x{v:.2f}" for k, v in turns["spread"].items())
     lines += ["", f"NPT-size per-frame peer ({p['params_millions']:.1f} M parameters, encoder 3-64-128-1024, "
@@ -186,5 +227,10 @@ def markdown(r: dict) -> str:
               f"{d['matmul_time_share']:.0%} of the operator time at {d['matmul_gflops']:.0f} GFLOP/s "
               f"({d['matmul_gflops'] / r['gemm_gflops']:.0%} of the GEMM rate); largest operators: "
               + ", ".join(f"{k} {v:.0%}" for k, v in d["ops"].items()) + "."]
+    st = r["stages"]
+    lines += ["", f"By stage (ms per output frame at N2 = {r['reference']:,}, medians of {r['repeats'] + 1} rounds): "
+              f"driving frames {st['driving frames']:.1f} (of which surface weights {st['surface weights']:.1f}, "
+              f"key sampling {st['key sampling']:.1f}), target {st['target']:.1f} (once for the "
+              f"{r['frames']} frames), decoding {st['decoding']:.1f}."]
     return "\n".join(lines) + "\n"
 

@@ -215,7 +215,9 @@ def attend_shared_queries(q: torch.Tensor, keys: torch.Tensor, values: torch.Ten
     B, T, K, _ = values.shape
     weights = torch.bmm(q, keys).view(B, q.shape[1], T, K).softmax(dim=-1)  # (B, S, T, K)
     for t in range(T):
-        base[:, t].baddbmm_(weights[:, :, t], values[:, t])  # (B, S, W)
+        # out= rather than baddbmm_: the same kernel, and the profiler counts its FLOPs
+        # (`bench.speed.transfer_matmul_flops`), which it does not for the in-place form
+        torch.baddbmm(base[:, t], weights[:, :, t], values[:, t], out=base[:, t])  # (B, S, W)
     return base
 
 
