@@ -76,6 +76,30 @@ def test_decoding_every_vertex_through_an_index_is_decoding_them_all():
     assert part.shape == (2, 3, 25, 3) and torch.isfinite(part).all()
 
 
+def test_a_target_prepared_for_a_subset_equals_the_whole_preparation_cut_down():
+    # the modulations are made on the subset's coordinates instead of gathered from the whole
+    # mesh's: the same values, and the same gradients reach the SPAdaIN weights
+    torch.manual_seed(0)
+    model = LART(LARTConfig(**TINY)).double()
+    with torch.no_grad():
+        for p in model.decoder.parameters():  # SPAdaIN starts as identity: make the modulations matter
+            p.add_(0.05 * torch.randn_like(p))
+    target, index = torch.randn(2, 40, 3).double(), torch.stack([torch.randperm(40)[:25], torch.randperm(40)[:25]])
+    direct, cut = model.prepare_target(target, index=index), model.prepare_target(target).subset(index)
+    for got, want in ((direct.xyz, cut.xyz), (direct.weights, cut.weights), (direct.queries, cut.queries)):
+        torch.testing.assert_close(got, want, rtol=1e-12, atol=1e-12)
+    grads = []
+    for prepared in (direct, cut):
+        mods = [m for block in prepared.modulations for pair in block for m in pair]
+        assert all(m.shape[:3] == (2, 1, 25) for m in mods)
+        model.zero_grad()
+        sum((m * torch.arange(m.numel()).double().view_as(m).sin()).sum() for m in mods).backward(retain_graph=True)
+        grads.append([p.grad.clone() for p in model.decoder.parameters() if p.grad is not None])
+    assert len(grads[0]) == len(grads[1]) > 0
+    for a, b in zip(*grads):
+        torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
+
+
 def test_training_loss_on_a_subset_and_the_centred_reconstruction():
     torch.manual_seed(0)
     model = LART(LARTConfig(**TINY))

@@ -57,17 +57,23 @@ class PreparedTarget:
     queries: torch.Tensor | None
     modulations: list
 
-    def subset(self, index: torch.Tensor) -> "PreparedTarget":
+    def subset(self, index: torch.Tensor, modulations: list | None = None) -> "PreparedTarget":
         """The same work restricted to target vertices `index` (B, S) (training decodes a subset).
 
         Surface shares are renormalised over the subset, so the norms' statistics estimate
         the whole surface's; features and queries were computed over the whole mesh.
+
+        Args:
+            modulations: the subset's modulations if the caller computed them (they are per
+                vertex: `LART.prepare_target` makes them from the subset's coordinates, which is
+                cheaper than gathering whole-mesh ones, forward and backward); None gathers these.
         """
         weights = None
         if self.weights is not None:
             weights = gather_vertices(self.weights, index)  # (B, S, 1)
             weights = weights / weights.sum(dim=1, keepdim=True)
         queries = None if self.queries is None else gather_vertices(self.queries, index)  # (B, S, D)
-        modulations = [tuple(tuple(gather_vertices(m, index) for m in pair) for pair in block)
-                       for block in self.modulations]  # each (B, 1, S, width)
+        if modulations is None:
+            modulations = [tuple(tuple(gather_vertices(m, index) for m in pair) for pair in block)
+                           for block in self.modulations]  # each (B, 1, S, width)
         return PreparedTarget(gather_vertices(self.xyz, index), weights, queries, modulations)

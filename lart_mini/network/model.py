@@ -33,6 +33,7 @@ from .inputs import check_inputs, shape_str
 from .positional import PoseCode, expand_to_target
 from .streaming import chunks, decode_folded, encoder_statistics
 from .temporal import TemporalTransformer
+from .vertex_subset import gather_vertices
 
 
 class LART(nn.Module):
@@ -88,9 +89,7 @@ class LART(nn.Module):
             FloatTensor of shape (B, T, N2, C), or (B, T, S, C) with an index.
         """
         self.check_inputs(driving, target, frame_offset)
-        prepared = self.prepare_target(target)
-        if index is not None:
-            prepared = prepared.subset(index)  # (B, S, ...)
+        prepared = self.prepare_target(target, index=index)  # (B, S, ...) with an index
         return self.latents(self.encode_frames(driving), prepared, frame_offset)
 
     def encode_frames(self, driving: torch.Tensor, chunk: int | None = None) -> EncodedFrames:
@@ -119,7 +118,8 @@ class LART(nn.Module):
         features = self.encoder(at_keys, stats=stats)  # (B, T, K, C)
         return EncodedFrames(pooled, self.attention.to_k(features), self.attention.to_v(features))
 
-    def prepare_target(self, target: torch.Tensor, queries: bool = True, chunk: int | None = None) -> PreparedTarget:
+    def prepare_target(self, target: torch.Tensor, queries: bool = True, chunk: int | None = None,
+                       index: torch.Tensor | None = None) -> PreparedTarget:
         """What depends on the target alone, computed once for any number of frames and windows.
 
         Args:
@@ -127,6 +127,8 @@ class LART(nn.Module):
             queries: also encode the target for the attention's queries (decoding alone
                 does not need them).
             chunk: None, or encode `chunk` vertices at a time (as `encode_frames`).
+            index: None, or LongTensor of shape (B, S): the work for decoding those vertices
+                only (`PreparedTarget.subset`), the features still over the whole mesh.
         """
         weights = self.surface_weights(target)  # (B, N2, 1) or None
         q = None
@@ -137,6 +139,9 @@ class LART(nn.Module):
                 stats, _ = encoder_statistics(self.encoder, target, weights, chunk)
                 q = torch.cat([self.attention.to_q(self.encoder(target[:, sl], stats=stats))
                                for sl in chunks(target.shape[1], chunk)], dim=1)  # (B, N2, D)
+        if index is not None:  # the modulations are per vertex: made on the subset alone
+            whole = PreparedTarget(target, weights, q, [])
+            return whole.subset(index, self.decoder.modulations(gather_vertices(target, index)))
         return PreparedTarget(target, weights, q, self.decoder.modulations(target))
 
     def window_codes(self, frames: EncodedFrames, frame_offset: int = 0) -> torch.Tensor:
@@ -196,9 +201,7 @@ class LART(nn.Module):
         if target.dim() != 3 or target.shape[-1] != 3:
             raise InputError(f"target must have shape (B, N2, 3), got {shape_str(target)}")
         if prepared is None:
-            prepared = self.prepare_target(target, queries=False)
-            if index is not None:
-                prepared = prepared.subset(index)  # (B, S, ...)
+            prepared = self.prepare_target(target, queries=False, index=index)  # (B, S, ...) with an index
         B, N2 = prepared.xyz.shape[:2]
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
             raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "

@@ -81,11 +81,11 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
     cfg = model.config
     driving, target, gt = batch["driving"], batch["target"], batch["ground_truth"]
     model.check_inputs(driving, target, 0)
-    prepared = model.prepare_target(target)  # once for the encoder, both decodes and the subset
-    faces, complete = batch["target_faces"], None
+    faces, complete, index = batch["target_faces"], None, None
     if 0 < decode_vertices < target.shape[1]:
         index, faces, complete = batch_subset(faces, target.shape[1], decode_vertices, generator)  # (B, S), (B, Fs, 3), (B, S)
-        prepared, gt = prepared.subset(index), gather_vertices(gt, index)                        # (B, T, S, 3)
+        gt = gather_vertices(gt, index)                                                          # (B, T, S, 3)
+    prepared = model.prepare_target(target, index=index)  # once for both decodes; (B, S, ...) with an index
     z = model.latents(model.encode_frames(driving), prepared)      # (B, T, S, C)
     pred = model.decode(z, target, prepared=prepared)               # (B, T, S, 3)
     reference = prepared.xyz                                        # (B, S, 3): the target, where decoded
