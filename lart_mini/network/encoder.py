@@ -36,16 +36,30 @@ def vertex_instance_norm(x: torch.Tensor, eps: float = IN_EPS,
         FloatTensor of shape (..., N, C).
     """
     if weights is not None:
-        mean = (weights * x).sum(dim=-2, keepdim=True)  # (..., 1, C)
-        centred = x - mean  # (..., N, C)
-        var = (weights * centred.square()).sum(dim=-2, keepdim=True)  # (..., 1, C)
-        return centred * torch.rsqrt(var + eps)
+        mean, rstd = weighted_statistics(x, weights, eps)
+        return (x - mean) * rstd
     # Two passes over centred values: as stable as torch.var, but mean-of-squares along
     # the vertex axis is ~3x faster on the CPU than var's strided reduction (lart-mini bench).
     centred = x - x.mean(dim=-2, keepdim=True)  # (..., N, C)
     var = centred.square().mean(dim=-2, keepdim=True)  # (..., 1, C), biased
     # eps inside the sqrt, as torch does: a channel constant over vertices maps to 0, not NaN.
     return centred * torch.rsqrt(var + eps)
+
+
+def weighted_statistics(x: torch.Tensor, weights: torch.Tensor, eps: float = IN_EPS) -> tuple[torch.Tensor, torch.Tensor]:
+    """`vertex_instance_norm`'s weighted mean and 1 / sqrt(variance + eps), each (..., 1, C).
+
+    The weighted sums over vertices are matrix products (w^T x): one read of x each, where
+    a multiply then a sum would write and read an x-sized product too (and keep it for the
+    backward pass).
+
+    Args:
+        x: FloatTensor of shape (..., N, C). weights: (..., N, 1), summing to 1 over N.
+    """
+    w_row = weights.transpose(-1, -2)  # (..., 1, N)
+    mean = w_row @ x  # (..., 1, C)
+    var = w_row @ (x - mean).square()  # (..., 1, C)
+    return mean, torch.rsqrt(var + eps)
 
 
 class VertexEncoder(nn.Module):
@@ -91,6 +105,28 @@ class VertexEncoder(nn.Module):
         for layer in self.layers:
             x = vertex_instance_norm(layer(x), weights=weights).relu_()  # (..., N, width); in place: the norm output is fresh
         return x
+
+    def last_layer(self, xyz: torch.Tensor, weights: torch.Tensor | None = None
+                   ) -> tuple[torch.Tensor, tuple[torch.Tensor, torch.Tensor]]:
+        """The last Linear's output before its norm, and the norm's statistics.
+
+        `forward` is ReLU((y - mean) * rstd) of these. A caller that needs the features of
+        a few vertices and their max over all (`LART.encode_frames`) normalises just those:
+        the norm and ReLU are non-decreasing, so the max commutes with them.
+
+        Args: as `forward` (no stats).
+
+        Returns:
+            (y (..., N, C), (mean, rstd), each (..., 1, C)).
+        """
+        x = xyz
+        for layer in self.layers[:-1]:
+            x = vertex_instance_norm(layer(x), weights=weights).relu_()  # (..., N, width)
+        y = self.layers[-1](x)  # (..., N, C)
+        if weights is not None:
+            return y, weighted_statistics(y, weights)
+        mean = y.mean(dim=-2, keepdim=True)  # as vertex_instance_norm's two passes
+        return y, (mean, torch.rsqrt((y - mean).square().mean(dim=-2, keepdim=True) + IN_EPS))
 
     def linear_output(self, xyz: torch.Tensor, stats: list, depth: int, raw: bool = True) -> torch.Tensor:
         """Layer `depth`'s Linear output (..., N, width), the norms before it taken from `stats`.

@@ -106,11 +106,18 @@ class LART(nn.Module):
         """
         weights = self.surface_weights(driving)  # (B, T, N1, 1) or None
         if chunk is None:
-            features = self.encoder(driving, weights)  # (B, T, N1, C)
-            keys = values = None
-            if self.attention is not None:
-                keys, values = self.attention.keys_values(features, driving)  # (B, T, K, D), (B, T, K, C)
-            return EncodedFrames(features.amax(dim=2), keys, values)  # the max-pool of PoseCode
+            # Only the max over vertices (PoseCode's max-pool) and the key vertices' features
+            # are read, so only those are normalised: the norm and ReLU are non-decreasing,
+            # so the max of the features is the features of the last Linear's max.
+            y, (mean, rstd) = self.encoder.last_layer(driving, weights)  # (B, T, N1, C), (B, T, 1, C) x 2
+            # max, not amax: its backward writes the gradient at the argmax, where amax's
+            # looks for ties over all of y (a bool mask, counted, multiplied: 3x the cost)
+            top = y.max(dim=2, keepdim=True).values  # (B, T, 1, C)
+            pooled = ((top - mean) * rstd).relu()[:, :, 0]  # (B, T, C)
+            if self.attention is None:
+                return EncodedFrames(pooled, None, None)
+            features = ((self.attention.select_keys(y, driving) - mean) * rstd).relu()  # (B, T, K, C)
+            return EncodedFrames(pooled, self.attention.to_k(features), self.attention.to_v(features))
         stats, pooled = encoder_statistics(self.encoder, driving, weights, chunk, with_max=True)  # pooled (B, T, C)
         if self.attention is None:
             return EncodedFrames(pooled, None, None)
