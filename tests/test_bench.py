@@ -9,7 +9,7 @@ from lart_mini import LART, LARTConfig
 from lart_mini.bench.experiments import memory_fit, run_bench
 from lart_mini.cli import main as cli
 from lart_mini.bench.flops import model_flops
-from lart_mini.bench.speed import MATMULS, transfer_matmul_flops
+from lart_mini.bench.speed import layer_matmul_flops, transfer_matmul_flops
 from lart_mini.pipeline.inference import transfer
 
 
@@ -20,9 +20,9 @@ def _profiled_matmul_flops(model, driving, target):
     # The math backend runs attention as bmm, which the profiler counts; a fused (flash)
     # kernel, chosen when values are as wide as keys, is invisible to it.
     with torch.inference_mode(), sdpa_kernel([SDPBackend.MATH]), \
-            profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
+            profile(activities=[ProfilerActivity.CPU], with_flops=True, record_shapes=True) as prof:
         model(driving, target)
-    return sum(e.flops for e in prof.key_averages() if e.key in MATMULS)
+    return layer_matmul_flops(prof)
 
 
 @pytest.mark.parametrize("config", [LARTConfig(use_temporal=False, max_keys=64), LARTConfig.npt_baseline(),

@@ -100,6 +100,31 @@ def test_every_parameter_gets_a_gradient():
         assert p.grad.abs().max() > 1e-10, f"{name} has zero gradient"
 
 
+@pytest.mark.parametrize("overrides", [{}, {"norm_weights": "vertex"}, {"output": "absolute"}])
+def test_folded_decoding_is_the_same_function_with_the_same_gradients(overrides):
+    # training decodes with each block's output Linears and the Linear after it folded into one
+    # product (SPAdaINResBlock.folded): the values and every parameter's gradient must match the
+    # layers applied one by one (float64, the decoder's weights moved off their zero inits)
+    model = make_model(gamma=0.5, **overrides).train()
+    with torch.no_grad():
+        for p in model.decoder.parameters():
+            p.add_(0.05 * torch.randn_like(p))
+    driving, target = make_inputs()
+    z = model.encode(driving, target)
+    probe = torch.randn(B, T, N2, 3, dtype=torch.float64)
+    results = []
+    for fold in (False, True):
+        model.zero_grad()
+        out = model.decode(z, target, fold=fold)
+        (out * probe).sum().backward(retain_graph=True)
+        results.append((out.detach(), {n: p.grad.clone() for n, p in model.named_parameters() if p.grad is not None}))
+    (plain, plain_grads), (folded, folded_grads) = results
+    torch.testing.assert_close(folded, plain, rtol=1e-10, atol=1e-12)
+    assert folded_grads.keys() == plain_grads.keys() and len(plain_grads) > 20
+    for name in plain_grads:
+        torch.testing.assert_close(folded_grads[name], plain_grads[name], rtol=1e-9, atol=1e-12, msg=name)
+
+
 def test_overfits_one_batch():
     torch.manual_seed(0)
     # Wider decoder than the derived (19, 9, 4): a 4-wide last block is a bottleneck.

@@ -105,6 +105,26 @@ def measure_size(checkpoint: str, inputs: str, size: int, repeats: int, threads:
 MATMULS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
 
 
+def layer_matmul_flops(prof) -> int:
+    """FLOPs of a profile's matrix products, less the weighted sums over vertices.
+
+    The norms' statistics are products of a row of surface shares with the features,
+    (..., 1, N) @ (..., N, C) (`encoder.weighted_statistics`): reductions, two FLOPs an
+    element, not layers, so they are left out and the count compares with `model_flops`.
+    The profile must have been recorded with ``record_shapes=True, with_flops=True``.
+    """
+    total = 0
+    for e in prof.key_averages(group_by_input_shape=True):
+        if e.key not in MATMULS:
+            continue
+        shapes = [sh for sh in e.input_shapes if len(sh) >= 2]
+        # addmm / baddbmm take the bias first: the left factor is the second matrix then
+        left = shapes[1] if e.key in ("aten::addmm", "aten::baddbmm") and len(shapes) >= 3 else shapes[0]
+        if left[-2] != 1:
+            total += e.flops
+    return int(total)
+
+
 def transfer_matmul_flops(model, driving: torch.Tensor, target: torch.Tensor) -> int:
     """FLOPs of the matrix multiplies one `transfer(model, driving, target)` executes (torch.profiler).
 
@@ -115,9 +135,9 @@ def transfer_matmul_flops(model, driving: torch.Tensor, target: torch.Tensor) ->
     from torch.profiler import ProfilerActivity, profile
 
     with torch.inference_mode(), sdpa_kernel([SDPBackend.MATH]), \
-            profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
+            profile(activities=[ProfilerActivity.CPU], with_flops=True, record_shapes=True) as prof:
         transfer(model, driving, target)
-    return int(sum(e.flops for e in prof.key_averages() if e.key in MATMULS))
+    return layer_matmul_flops(prof)
 
 
 def measure_sizes(checkpoint: Path, inputs: Path, sizes, repeats: int) -> list[dict]:

@@ -59,7 +59,7 @@ class SPAdaINDecoder(nn.Module):
         return [block.modulations(xyz) for block in self.blocks]
 
     def forward(self, z: torch.Tensor, target: torch.Tensor, weights: torch.Tensor | None = None,
-                modulations: list | None = None) -> torch.Tensor:
+                modulations: list | None = None, fold: bool = False) -> torch.Tensor:
         """Decode every frame's latent onto the target.
 
         Args:
@@ -68,6 +68,9 @@ class SPAdaINDecoder(nn.Module):
             weights: None (vertex averages in the norms), or the target vertices' surface
                 shares, FloatTensor of shape (B, N2, 1) (`density.surface_weights`).
             modulations: `modulations(target)` computed beforehand, or None.
+            fold: fold each Linear after a block into the block's output Linears
+                (`SPAdaINResBlock.folded`): the same function in fewer multiply-adds, which
+                training uses; the default is the layers as NPT writes them, one by one.
 
         Returns:
             FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
@@ -76,6 +79,12 @@ class SPAdaINDecoder(nn.Module):
         w = None if weights is None else weights[:, None]  # (B, 1, N2, 1)
         x = self.inputs(z, xyz)  # (B, T, N2, C + 3)
         per_block = modulations if modulations is not None else [None] * len(self.blocks)
+        if fold:
+            x = self.projections[0](x)  # (B, T, N2, width of block 0)
+            afters = [*self.projections[1:], self.head]
+            for block, after, mods in zip(self.blocks, afters, per_block):
+                x = block.folded(x, after, xyz, w, mods)  # (B, T, N2, the next width, 3 at the end)
+            return self.coordinates(x, xyz)
         for projection, block, mods in zip(self.projections, self.blocks, per_block):
             x = block(projection(x), xyz, w, mods)  # (B, T, N2, width)
         return self.finish(x, xyz)

@@ -186,7 +186,7 @@ class LART(nn.Module):
         return decode_folded(self.decoder, self.attention, frames, target, codes, chunk)
 
     def decode(self, z: torch.Tensor, target: torch.Tensor, index: torch.Tensor | None = None,
-               prepared: PreparedTarget | None = None) -> torch.Tensor:
+               prepared: PreparedTarget | None = None, fold: bool = False) -> torch.Tensor:
         """Decode latents onto the target.
 
         Args:
@@ -199,6 +199,8 @@ class LART(nn.Module):
                 statistics estimate the whole surface's.
             prepared: `prepare_target(target)` (or its `subset(index)`, with no index here), to
                 reuse its weights and modulations; `target` is then not read again.
+            fold: decode with the Linears folded (`SPAdaINDecoder.forward`): the same
+                function, fewer multiply-adds (training's setting).
 
         Returns:
             FloatTensor of shape (B, T, N2, 3) (or (B, T, S, 3)), metres, in the target's
@@ -213,7 +215,7 @@ class LART(nn.Module):
         if z.dim() != 4 or z.shape[0] != B or z.shape[2] != N2 or z.shape[3] != C:
             raise InputError(f"z must have shape (B, T, N2, C) = ({B}, T, {N2}, {C}), "
                              f"got {shape_str(z)}")
-        return self.decoder(z, prepared.xyz, prepared.weights, prepared.modulations)
+        return self.decoder(z, prepared.xyz, prepared.weights, prepared.modulations, fold=fold)
 
     def forward(self, driving: torch.Tensor, target: torch.Tensor,
                 frame_offset: int = 0) -> torch.Tensor:

@@ -158,6 +158,25 @@ class SPAdaINResBlock(nn.Module):
             bias = after.bias if bias is None else bias + after.bias
         return weight, bias
 
+    def folded(self, x: torch.Tensor, after: nn.Linear, xyz: torch.Tensor, weights: torch.Tensor | None = None,
+               modulations: tuple | None = None) -> torch.Tensor:
+        """after(forward(x, ...)), with `after` folded into the output Linears (`fused_output`).
+
+        The same function as applying the two in turn, for fewer multiply-adds (training
+        decodes this way: `SPAdaINDecoder.forward(fold=True)`); gradients reach every weight
+        of the block and of `after` through the folded products. Arguments as `forward`.
+
+        Returns:
+            FloatTensor of shape (B, T, N2, after.out_features).
+        """
+        m1, m2, m_res = modulations if modulations is not None else (None, None, None)
+        C = x.shape[-1]
+        main = self.first_half(x, xyz, weights, m1)
+        a = self.norm2(main, xyz, weights, m2).relu_()  # (B, T, N2, C)
+        b = self.norm_res(x, xyz, weights, m_res).relu_()  # (B, T, N2, C)
+        weight, bias = self.fused_output(after)  # (out, 2 C)
+        return nn.functional.linear(b, weight[:, C:], bias).add_(nn.functional.linear(a, weight[:, :C]))
+
     def fused_second_half(self, x: torch.Tensor, main: torch.Tensor, xyz: torch.Tensor,
                           modulations: tuple, stats: tuple, fused: tuple) -> torch.Tensor:
         """after(second_half(x, main, ...)), `after` folded in by `fused_output` (inference only).

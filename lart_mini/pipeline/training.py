@@ -87,7 +87,7 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
         gt = gather_vertices(gt, index)                                                          # (B, T, S, 3)
     prepared = model.prepare_target(target, index=index)  # once for both decodes; (B, S, ...) with an index
     z = model.latents(model.encode_frames(driving), prepared)      # (B, T, S, C)
-    pred = model.decode(z, target, prepared=prepared)               # (B, T, S, 3)
+    pred = model.decode(z, target, prepared=prepared, fold=True)    # (B, T, S, 3)
     reference = prepared.xyz                                        # (B, S, 3): the target, where decoded
     terms = {"rec": pmd(pred, gt) if cfg.reconstruction == "centred" else reconstruction_loss(pred, gt),
              "edge": edge_loss(pred, reference, faces)}
@@ -99,7 +99,7 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
         B, S = pred.shape[0], pred.shape[2]
         alpha = torch.rand(B, generator=generator).to(target.device)
         z_mix = (1 - alpha)[:, None, None] * z[:, 0] + alpha[:, None, None] * z[:, -1]   # (B, S, C)
-        pred_mix = model.decode(z_mix[:, None], target, prepared=prepared)[:, 0]          # (B, S, 3)
+        pred_mix = model.decode(z_mix[:, None], target, prepared=prepared, fold=True)[:, 0]  # (B, S, 3)
         idx = torch.randperm(S, generator=generator)[: cfg.metric_vertices].to(target.device)
         terms["metric"] = latent_metric_loss(pred_mix, gt[:, 0], gt[:, -1], alpha, idx)
         total = total + cfg.metric_weight * terms["metric"]
