@@ -213,7 +213,10 @@ def attend_shared_queries(q: torch.Tensor, keys: torch.Tensor, values: torch.Ten
         base, now (B, T, S, W).
     """
     B, T, K, _ = values.shape
-    weights = torch.bmm(q, keys).view(B, q.shape[1], T, K).softmax(dim=-1)  # (B, S, T, K)
+    # in base's type: under autocast the softmax may come out in float32 and the values in
+    # bfloat16, and a product written into `out` is not cast for it (no-ops otherwise)
+    weights = torch.bmm(q, keys).view(B, q.shape[1], T, K).softmax(dim=-1).to(base.dtype)  # (B, S, T, K)
+    values = values.to(base.dtype)
     for t in range(T):
         # out= rather than baddbmm_: the same kernel, and the profiler counts its FLOPs
         # (`bench.speed.transfer_matmul_flops`), which it does not for the in-place form
