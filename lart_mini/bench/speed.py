@@ -109,7 +109,7 @@ def layer_matmul_flops(prof) -> int:
     """FLOPs of a profile's matrix products, less the weighted sums over vertices.
 
     The norms' statistics are products of a row of surface shares with the features,
-    (..., 1, N) @ (..., N, C) (`encoder.weighted_statistics`): reductions, two FLOPs an
+    (..., 1, N) @ (..., N, C) (`encoder.norm_statistics`): reductions, two FLOPs an
     element, not layers, so they are left out and the count compares with `model_flops`.
     The profile must have been recorded with ``record_shapes=True, with_flops=True``.
     """

@@ -36,7 +36,7 @@ def vertex_instance_norm(x: torch.Tensor, eps: float = IN_EPS,
         FloatTensor of shape (..., N, C).
     """
     if weights is not None:
-        mean, rstd = weighted_statistics(x, weights, eps)
+        mean, rstd = norm_statistics(x, weights, eps)
         return (x - mean) * rstd
     # Two passes over centred values: as stable as torch.var, but mean-of-squares along
     # the vertex axis is ~3x faster on the CPU than var's strided reduction (lart-mini bench).
@@ -46,16 +46,21 @@ def vertex_instance_norm(x: torch.Tensor, eps: float = IN_EPS,
     return centred * torch.rsqrt(var + eps)
 
 
-def weighted_statistics(x: torch.Tensor, weights: torch.Tensor, eps: float = IN_EPS) -> tuple[torch.Tensor, torch.Tensor]:
-    """`vertex_instance_norm`'s weighted mean and 1 / sqrt(variance + eps), each (..., 1, C).
+def norm_statistics(x: torch.Tensor, weights: torch.Tensor | None = None,
+                    eps: float = IN_EPS) -> tuple[torch.Tensor, torch.Tensor]:
+    """`vertex_instance_norm`'s mean and 1 / sqrt(variance + eps) over vertices, each (..., 1, C).
 
-    The weighted sums over vertices are matrix products (w^T x): one read of x each, where
-    a multiply then a sum would write and read an x-sized product too (and keep it for the
-    backward pass).
+    With weights, the weighted sums over vertices are matrix products (w^T x): one read of
+    x each, where a multiply then a sum would write and read an x-sized product too (and
+    keep it for the backward pass).
 
     Args:
-        x: FloatTensor of shape (..., N, C). weights: (..., N, 1), summing to 1 over N.
+        x: FloatTensor of shape (..., N, C). weights: None (vertex means), or (..., N, 1)
+            summing to 1 over N.
     """
+    if weights is None:
+        mean = x.mean(dim=-2, keepdim=True)
+        return mean, torch.rsqrt((x - mean).square().mean(dim=-2, keepdim=True) + eps)
     w_row = weights.transpose(-1, -2)  # (..., 1, N)
     mean = w_row @ x  # (..., 1, C)
     var = w_row @ (x - mean).square()  # (..., 1, C)
@@ -123,10 +128,7 @@ class VertexEncoder(nn.Module):
         for layer in self.layers[:-1]:
             x = vertex_instance_norm(layer(x), weights=weights).relu_()  # (..., N, width)
         y = self.layers[-1](x)  # (..., N, C)
-        if weights is not None:
-            return y, weighted_statistics(y, weights)
-        mean = y.mean(dim=-2, keepdim=True)  # as vertex_instance_norm's two passes
-        return y, (mean, torch.rsqrt((y - mean).square().mean(dim=-2, keepdim=True) + IN_EPS))
+        return y, norm_statistics(y, weights)
 
     def linear_output(self, xyz: torch.Tensor, stats: list, depth: int, raw: bool = True) -> torch.Tensor:
         """Layer `depth`'s Linear output (..., N, width), the norms before it taken from `stats`.
