@@ -1,12 +1,13 @@
 """Training, checkpoints, evaluation and inference: round trips, exact resume, sliding windows."""
 import json
+import shutil
 from dataclasses import replace
 
 import pytest
 import torch
 
 from lart_mini import LART, LARTConfig
-from lart_mini.pipeline.checkpoint import CheckpointError, load_model, read_checkpoint, save_checkpoint
+from lart_mini.pipeline.checkpoint import CheckpointError, file_sha256, load_model, read_checkpoint, save_checkpoint
 from lart_mini.cli import main as cli
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.inference import interpolate, transfer
@@ -308,6 +309,37 @@ def test_init_mix_ships_a_point_between_a_fine_tune_and_its_start(tmp_path, monk
     assert not (tmp_path / "shipped" / "tiny2.pt").exists()
     with pytest.raises(ValueError, match="init_from"):
         TrainConfig(init_mix=0.5)
+
+
+def test_init_mix_finds_the_start_after_its_name_was_handed_to_another_model(tmp_path):
+    # a fine-tune of a shipped name: after `ship`, that name holds the new model and the start is
+    # a retired file beside it. The run's recorded SHA-256 leads released_model to the start.
+    mc = LARTConfig(**TINY)
+    shipped = tmp_path / "shipped"
+    shipped.mkdir()
+    first = train(mc, _tiny_train_config(steps=2, checkpoint_every=2), tmp_path / "a", progress=False)
+    name = shipped / "tiny.pt"
+    shutil.copy(first, name)
+    run, tc = tmp_path / "b", _tiny_train_config(steps=4, checkpoint_every=2, lr=1e-2, init_from=str(name), seed=5)
+    train(mc, replace(tc, stop_at=2), run, progress=False)  # cut off half-way
+    assert read_checkpoint(run / "last.pt")["metrics"]["init_from_sha256"] == file_sha256(first)
+    # "ship": the start is renamed to a retired version and another model takes its name
+    name.rename(shipped / "tiny_v1.pt")
+    other = train(mc, _tiny_train_config(steps=2, checkpoint_every=2, seed=9), tmp_path / "c", progress=False)
+    shutil.copy(other, name)
+    train(mc, tc, run, resume=True, progress=False)  # the resume keeps the start's digest
+    assert read_checkpoint(run / "last.pt")["metrics"]["init_from_sha256"] == file_sha256(first)
+    mixed = released_model(run / "last.pt", 0.5)[0].state_dict()
+    trained, start = read_checkpoint(run / "last.pt")["model"], read_checkpoint(first)["model"]
+    for k, v in mixed.items():
+        want = 0.5 * trained[k] + 0.5 * start[k] if v.is_floating_point() else trained[k]
+        torch.testing.assert_close(v, want, rtol=0, atol=1e-7, msg=k)
+    # the start gone: a clear error instead of a silent mix with the wrong weights
+    (shipped / "tiny_v1.pt").unlink()
+    with pytest.raises(ValueError, match="start is gone"):
+        released_model(run / "last.pt", 0.5)
+    unmixed = released_model(run / "last.pt")[0].state_dict()  # no mix asked: no start needed
+    assert all(torch.equal(v, trained[k]) for k, v in unmixed.items())
 
 
 def test_mix_weights_refuses_another_network():

@@ -42,6 +42,17 @@ def checkpoint_path(path: str | Path) -> Path:
     return path if path.exists() or path.parent != Path(".") else shipped(str(path))
 
 
+def file_sha256(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, hex: which checkpoint a name stood for when it was read."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 class CheckpointError(ValueError):
     """A checkpoint file that cannot be used: truncated, foreign, or of another version."""
 

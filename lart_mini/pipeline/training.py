@@ -29,7 +29,7 @@ from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_lo
 from lart_mini.network.model import LART
 from lart_mini.network.vertex_subset import batch_subset, gather_vertices
 from .batches import StepBatches, _batch_stream, batch_for_step  # noqa: F401 (batch_for_step: notebook 08 imports it from here)
-from .checkpoint import checkpoint_path, config_of, read_checkpoint, save_checkpoint, train_settings_of
+from .checkpoint import checkpoint_path, config_of, file_sha256, read_checkpoint, save_checkpoint, train_settings_of
 from .run_config import TrainConfig, jsonable, pick_device
 from .weight_mix import released_model
 
@@ -170,8 +170,12 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         optim, milestones=[round(m * tc.steps) for m in tc.milestones], gamma=tc.gamma)
     generator = torch.Generator().manual_seed(tc.seed + 1)
     step, elapsed = 0, 0.0
+    # Which file the run started from: a shipped name (init_from "lart_small.pt") is handed to
+    # the next model when one ships, and `released_model` must still mix with this one.
+    start_sha = None
     if tc.init_from is not None:
         _load_initial_weights(model, tc.init_from, device)
+        start_sha = file_sha256(checkpoint_path(tc.init_from))
     if resume and ckpt_path.exists():
         payload = read_checkpoint(ckpt_path, map_location=device)
         saved = jsonable(train_settings_of(payload))  # settings added since the run started: their defaults
@@ -187,6 +191,7 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         sched.load_state_dict(payload["scheduler"])
         generator.set_state(payload["generator"])
         step, elapsed = payload["step"], payload["metrics"].get("elapsed_s", 0.0)
+        start_sha = payload["metrics"].get("init_from_sha256", start_sha)  # the start's, not today's file
         if payload["metrics"].get("world_size", 1) != world:
             raise InputError(f"{ckpt_path} was trained on {payload['metrics'].get('world_size', 1)} processes; "
                              f"resume it on as many (this is {world}), or the data shards would change")
@@ -228,7 +233,10 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
                     fh.write(json.dumps(row) + "\n")
             bar.set_postfix(rec=f"{row['rec']:.2e}")
         if rank == 0 and (step % tc.checkpoint_every == 0 or step == last):
-            save_checkpoint(ckpt_path, model, step, {"elapsed_s": elapsed, "world_size": world},
+            metrics = {"elapsed_s": elapsed, "world_size": world}
+            if start_sha is not None:
+                metrics["init_from_sha256"] = start_sha
+            save_checkpoint(ckpt_path, model, step, metrics,
                             train_config=jsonable(tc), optimizer=optim.state_dict(),
                             scheduler=sched.state_dict(), generator=generator.get_state())
     bar.close()

@@ -14,7 +14,7 @@ import torch
 
 from lart_mini.meshes.validate import InputError
 from lart_mini.network.model import LART
-from .checkpoint import checkpoint_path, load_model, read_checkpoint, train_settings_of
+from .checkpoint import checkpoint_path, file_sha256, load_model, read_checkpoint, train_settings_of
 from .run_config import TrainConfig
 
 
@@ -60,5 +60,32 @@ def released_model(checkpoint: str | Path, init_mix: float | None = None) -> tup
         except ValueError as err:
             raise InputError(f"init_mix: {err}") from err
     if tc.init_mix > 0:
-        mix_weights(model, read_checkpoint(checkpoint_path(tc.init_from))["model"], tc.init_mix)
+        start = run_start(tc.init_from, payload["metrics"].get("init_from_sha256"))
+        mix_weights(model, read_checkpoint(start)["model"], tc.init_mix)
     return model, payload, tc
+
+
+def run_start(init_from: str, sha256: str | None) -> Path:
+    """The checkpoint file a run started from, even after its name was handed on.
+
+    A fine-tune names its start, often a shipped name ("lart_small.pt"); when a newer model
+    ships under that name (`lart-mini ship`), the start becomes a retired version beside it
+    (lart_small_v17.pt). Runs record the start's SHA-256 (`training.train_model`): the file
+    with it, in the folder the name resolves to, is the start.
+
+    Args:
+        init_from: the run's init_from. sha256: its recorded digest, or None (runs made
+            before it was recorded: the name is taken as it resolves today).
+
+    Raises:
+        InputError: no file there has the recorded digest (the start was deleted or changed).
+    """
+    path = checkpoint_path(init_from)
+    if sha256 is None or (path.is_file() and file_sha256(path) == sha256):
+        return path
+    for candidate in sorted(path.parent.glob("*.pt")):
+        if file_sha256(candidate) == sha256:
+            return candidate
+    raise InputError(f"the run started from {init_from} with SHA-256 {sha256[:12]}..., but {path} now holds "
+                     f"another checkpoint and no .pt file in {path.parent} has that digest: the start is gone, "
+                     f"so its weights cannot be mixed back")
