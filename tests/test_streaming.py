@@ -83,3 +83,26 @@ def test_transfer_gives_the_same_frames_for_any_vertex_chunk():
             torch.testing.assert_close(transfer(model, driving, target, vertex_chunk=size, scale=scale), expected, **TIGHT)
     with pytest.raises(InputError, match="vertex_chunk"):
         transfer(model, driving, target, vertex_chunk=0, scale=scale)
+
+
+@pytest.mark.parametrize("chunk", [7, 1000])
+def test_interpolate_decodes_the_blended_latents_chunk_by_chunk(chunk, monkeypatch):
+    # (1 - a) Z^1 + a Z^2 decoded whole (the paper's interpolation, written out) against
+    # `interpolate`, which blends the first layer's outputs and streams the decoder
+    import lart_mini.pipeline.inference as inference
+    from lart_mini.network.losses import centre
+
+    monkeypatch.setattr(inference, "DECODE_CHUNK", chunk)
+    model = _model()
+    torch.manual_seed(3)
+    start, end, target = (0.3 * torch.randn(90, 3)).double(), (0.3 * torch.randn(90, 3)).double(), (0.3 * torch.randn(53, 3)).double()
+    scale = (0.01, 100.0)
+    with torch.no_grad():
+        got = inference.interpolate(model, start, end, target, steps=5, scale=scale)
+        driving, t = centre(torch.stack([start, end])[None]), centre(target[None])
+        z = model.encode(driving, t)  # (1, 2, 53, C)
+        alpha = torch.linspace(0, 1, 5).double()[:, None, None]
+        want = model.decode(((1 - alpha) * z[0, 0] + alpha * z[0, 1])[None], t)[0]
+    assert got.shape == (5, 53, 3)
+    torch.testing.assert_close(got, want, **TIGHT)
+

@@ -171,7 +171,7 @@ class LART(nn.Module):
         return self.attention.attend(target.queries, frames.keys, frames.values, pose)  # (B, T, N2, C)
 
     def decode_in_chunks(self, frames: EncodedFrames, target: PreparedTarget, codes: torch.Tensor,
-                         chunk: int) -> torch.Tensor:
+                         chunk: int, blend: torch.Tensor | None = None) -> torch.Tensor:
         """`decode(latents(frames, target, codes=codes), ...)`, `chunk` target vertices at a
         time, with the decoder's first Linear folded into the attention (`streaming.decode_folded`).
 
@@ -179,11 +179,13 @@ class LART(nn.Module):
             frames: the T frames' `encode_frames`. target: `prepare_target(target)`.
             codes: FloatTensor of shape (B, T, C), the frames' pose codes.
             chunk: target vertices per chunk.
+            blend: None, or alphas (A,) for two frames: decode (1 - alpha) Z^1 + alpha Z^2
+                (`inference.interpolate`).
 
         Returns:
-            FloatTensor of shape (B, T, N2, 3), metres.
+            FloatTensor of shape (B, T, N2, 3) (B, A, N2, 3 with a blend), metres.
         """
-        return decode_folded(self.decoder, self.attention, frames, target, codes, chunk)
+        return decode_folded(self.decoder, self.attention, frames, target, codes, chunk, blend)
 
     def decode(self, z: torch.Tensor, target: torch.Tensor, index: torch.Tensor | None = None,
                prepared: PreparedTarget | None = None, fold: bool = False) -> torch.Tensor:

@@ -139,7 +139,8 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
     return torch.cat([out[sl.start] for sl in parts], dim=2)  # (B, T, N2, 3)
 
 
-def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk: int) -> torch.Tensor:
+def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk: int,
+                  blend: torch.Tensor | None = None) -> torch.Tensor:
     """The decoder's output on Z = pose code + gamma * attention, `chunk` target vertices at a time.
 
     Z is worked out chunk by chunk and `stream` runs a pass per instance norm, so no
@@ -157,9 +158,13 @@ def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk
         target: `PreparedTarget` with queries (B, N2, D), xyz (B, N2, 3), weights, modulations.
         codes: FloatTensor of shape (B, T, C), the frames' pose codes.
         chunk: target vertices per chunk.
+        blend: None, or FloatTensor of shape (A,) of weights alpha for two frames (T = 2):
+            decode the latents (1 - alpha) Z^1 + alpha Z^2 instead (latent interpolation,
+            paper sec. 3.3). The first Linear is linear, so its output on a blend is the
+            blend of its outputs.
 
     Returns:
-        FloatTensor of shape (B, T, N2, 3), metres.
+        FloatTensor of shape (B, T, N2, 3), or (B, A, N2, 3) with a blend, metres.
     """
     first = decoder.projections[0]
     C = codes.shape[-1]
@@ -175,6 +180,16 @@ def decode_folded(decoder, attention, frames, target, codes: torch.Tensor, chunk
         if attention is None:
             return base
         return attend_shared_queries(target.queries[:, sl], keys, values, base)
+
+    if blend is not None:
+        if codes.shape[1] != 2:
+            raise ValueError(f"a blend mixes two frames, got {codes.shape[1]}")
+        a = blend.to(codes.dtype)[None, :, None, None]  # (1, A, 1, 1)
+        only = first_layer
+
+        def first_layer(sl: slice) -> torch.Tensor:  # (B, A, S, W): the blend of the two frames' outputs
+            ends = only(sl)  # (B, 2, S, W)
+            return torch.lerp(ends[:, :1], ends[:, 1:], a)
 
     return stream(decoder, first_layer, target.xyz, target.weights, target.modulations, chunk)
 

@@ -205,13 +205,18 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
         raise InputError(f"steps must be an integer >= 2 (both end frames are included), got {steps!r}")
     pair = torch.stack([start, end])                                  # (2, N1, 3)
     d_scale, t_scale = scale_factor(pair, "start/end", scale), scale_factor(target, "target", scale)
-    device = next(model.parameters()).device
-    driving = centre(pair[None] * d_scale).to(device)                 # (1, 2, N1, 3)
-    target = centre(target[None] * t_scale).to(device)                # (1, N2, 3)
-    z = model.encode(driving, target)                                 # (1, 2, N2, C)
-    alpha = torch.linspace(0, 1, steps, device=device)[:, None, None]
-    z_mix = (1 - alpha) * z[0, 0] + alpha * z[0, 1]                   # (steps, N2, C)
-    return model.decode(z_mix[None], target)[0] / t_scale
+    weights = next(model.parameters())
+    device, dtype = weights.device, weights.dtype
+    driving = centre(pair[None].to(device, dtype) * d_scale)          # (1, 2, N1, 3)
+    target = centre(target[None].to(device, dtype) * t_scale)         # (1, N2, 3)
+    model.check_inputs(driving, target, 0)
+    # The cached, chunked path of `transfer`: the two frames encoded once, the target once,
+    # and the blended latents decoded `DECODE_CHUNK` vertices at a time (memory linear in N2)
+    frames = model.encode_frames(driving, DECODE_CHUNK)
+    prepared = model.prepare_target(target, chunk=DECODE_CHUNK)
+    alpha = torch.linspace(0, 1, steps, device=device, dtype=dtype)
+    out = model.decode_in_chunks(frames, prepared, model.window_codes(frames), DECODE_CHUNK, blend=alpha)
+    return out[0] / t_scale                                           # (steps, N2, 3)
 
 
 @torch.no_grad()
