@@ -53,6 +53,10 @@ class SPAdaINDecoder(nn.Module):
                 self.head.weight.mul_(0.01)
                 self.head.bias.zero_()
 
+    def afters(self) -> list:
+        """The Linear after each block: the next block's projection, then the head (`SPAdaINResBlock.folded`)."""
+        return [*self.projections[1:], self.head]
+
     def modulations(self, target: torch.Tensor) -> list:
         """Every block's SPAdaIN modulations for a target (B, N2, 3): what decoding it many times can reuse."""
         xyz = target[:, None]  # (B, 1, N2, 3)
@@ -81,8 +85,7 @@ class SPAdaINDecoder(nn.Module):
         per_block = modulations if modulations is not None else [None] * len(self.blocks)
         if fold:
             x = self.projections[0](x)  # (B, T, N2, width of block 0)
-            afters = [*self.projections[1:], self.head]
-            for block, after, mods in zip(self.blocks, afters, per_block):
+            for block, after, mods in zip(self.blocks, self.afters(), per_block):
                 x = block.folded(x, after, xyz, w, mods)  # (B, T, N2, the next width, 3 at the end)
             return self.coordinates(x, xyz)
         for projection, block, mods in zip(self.projections, self.blocks, per_block):

@@ -47,8 +47,7 @@ class SPAdaIN(nn.Module):
 
     def forward(self, x: torch.Tensor, xyz: torch.Tensor, weights: torch.Tensor | None = None,
                 modulation: tuple[torch.Tensor, torch.Tensor] | None = None,
-                stats: tuple[torch.Tensor, torch.Tensor] | None = None,
-                out: torch.Tensor | None = None) -> torch.Tensor:
+                stats: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
         """Modulate x by the target coordinates.
 
         Args:
@@ -60,10 +59,9 @@ class SPAdaIN(nn.Module):
             stats: the norm's (mean, 1 / std), each (B, T, 1, C), worked out over the whole
                 mesh beforehand, or None to take them from x: x may then be a chunk of the
                 mesh's vertices (`streaming`), with xyz, weights and modulation the same chunk's.
-            out: None, or a (B, T, N2, C) tensor (a view is fine) to write the result into.
 
         Returns:
-            FloatTensor of shape (B, T, N2, C) (`out` when given).
+            FloatTensor of shape (B, T, N2, C).
         """
         if self.normalize:
             if stats is None:
@@ -72,7 +70,7 @@ class SPAdaIN(nn.Module):
                 x = (x - stats[0]) * stats[1]  # (B, T, N2, C)
         scale, shift = modulation if modulation is not None else self.modulation(xyz)
         # addcmul: one pass over x instead of a multiply and an add (x is the large tensor)
-        return torch.addcmul(shift, x, scale, out=out)  # (B, T, N2, C)
+        return torch.addcmul(shift, x, scale)  # (B, T, N2, C)
 
 
 class SPAdaINResBlock(nn.Module):
@@ -170,21 +168,18 @@ class SPAdaINResBlock(nn.Module):
             FloatTensor of shape (B, T, N2, after.out_features).
         """
         m1, m2, m_res = modulations if modulations is not None else (None, None, None)
-        C = x.shape[-1]
         main = self.first_half(x, xyz, weights, m1)
-        a = self.norm2(main, xyz, weights, m2).relu_()  # (B, T, N2, C)
-        b = self.norm_res(x, xyz, weights, m_res).relu_()  # (B, T, N2, C)
-        weight, bias = self.fused_output(after)  # (out, 2 C)
-        return nn.functional.linear(b, weight[:, C:], bias).add_(nn.functional.linear(a, weight[:, :C]))
+        return self.fused_second_half(x, main, xyz, (m2, m_res), self.fused_output(after), weights)
 
-    def fused_second_half(self, x: torch.Tensor, main: torch.Tensor, xyz: torch.Tensor,
-                          modulations: tuple, stats: tuple, fused: tuple) -> torch.Tensor:
-        """after(second_half(x, main, ...)), `after` folded in by `fused_output` (inference only).
+    def fused_second_half(self, x: torch.Tensor, main: torch.Tensor, xyz: torch.Tensor, modulations: tuple,
+                          fused: tuple, weights: torch.Tensor | None = None,
+                          stats: tuple = (None, None)) -> torch.Tensor:
+        """after(second_half(x, main, ...)), `after` folded in by `fused_output`.
 
         Args:
             x, main: FloatTensor of shape (B, T, S, C), the block's input and `first_half(x)`.
-            xyz: (B, 1, S, 3). modulations, stats: as `second_half`, weights not used
-                (`stats` given, or a block that does not normalise).
+            xyz: (B, 1, S, 3). modulations, weights, stats: as `second_half` (`streaming`
+                gives stats for chunks of the mesh; `folded` gives weights for the whole).
             fused: `fused_output(after)`.
 
         Returns:
@@ -192,8 +187,7 @@ class SPAdaINResBlock(nn.Module):
         """
         m2, m_res = modulations
         C = x.shape[-1]
-        both = main.new_empty(*main.shape[:-1], 2 * C)  # [a; b], each written in place
-        self.norm2(main, xyz, None, m2, stats[0], out=both[..., :C])
-        self.norm_res(x, xyz, None, m_res, stats[1], out=both[..., C:])
-        weight, bias = fused
-        return nn.functional.linear(both.relu_(), weight, bias)  # (B, T, S, out)
+        a = self.norm2(main, xyz, weights, m2, stats[0]).relu_()  # (B, T, S, C)
+        b = self.norm_res(x, xyz, weights, m_res, stats[1]).relu_()  # (B, T, S, C)
+        weight, bias = fused  # (out, 2 C): two products added, the same cost as one on [a; b]
+        return nn.functional.linear(b, weight[:, C:], bias).add_(nn.functional.linear(a, weight[:, :C]))

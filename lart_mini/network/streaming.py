@@ -118,14 +118,13 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
     # norm forces a pass, then restarts from the chunks that pass kept. What follows each
     # block (the next projection, or the head) is folded into its output Linears.
     produce = first
-    for i, (block, mods) in enumerate(zip(decoder.blocks, modulations)):
-        after = decoder.projections[i + 1] if i + 1 < len(decoder.blocks) else decoder.head
+    for block, mods, after in zip(decoder.blocks, modulations, decoder.afters()):
         fused = block.fused_output(after)
         if not block.norm1.normalize:  # no statistics needed: stays per vertex, fused
             def produce(sl, f=produce, b=block, m=mods, fused=fused):
                 x, m = f(sl), cut(m, sl)
                 main = b.first_half(x, xyz4[:, :, sl], None, m[0])
-                return b.fused_second_half(x, main, xyz4[:, :, sl], m[1:], (None, None), fused)
+                return b.fused_second_half(x, main, xyz4[:, :, sl], m[1:], fused)
         else:
             x_stats, main_stats = RunningStats(), RunningStats()
             x = run(produce, x_stats)  # the block's input, chunk by chunk
@@ -134,7 +133,8 @@ def stream(decoder, first: Callable[[slice], torch.Tensor], xyz: torch.Tensor,
                        main_stats)
             sm = main_stats.result()
             produce = (lambda sl, b=block, m=mods, x=x, main=main, sx=sx, sm=sm, fused=fused:
-                       b.fused_second_half(x[sl.start], main[sl.start], xyz4[:, :, sl], cut(m, sl)[1:], (sm, sx), fused))
+                       b.fused_second_half(x[sl.start], main[sl.start], xyz4[:, :, sl], cut(m, sl)[1:], fused,
+                                           stats=(sm, sx)))
     out = run(lambda sl: decoder.coordinates(produce(sl), xyz4[:, :, sl]))
     return torch.cat([out[sl.start] for sl in parts], dim=2)  # (B, T, N2, 3)
 
