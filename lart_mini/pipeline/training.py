@@ -172,11 +172,13 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
     step, elapsed = 0, 0.0
     # Which file the run started from: a shipped name (init_from "lart_small.pt") is handed to
     # the next model when one ships, and `released_model` must still mix with this one.
+    resuming = resume and ckpt_path.exists()
     start_sha = None
     if tc.init_from is not None:
         _load_initial_weights(model, tc.init_from, device)
-        start_sha = file_sha256(checkpoint_path(tc.init_from))
-    if resume and ckpt_path.exists():
+        if not resuming:
+            start_sha = file_sha256(checkpoint_path(tc.init_from))
+    if resuming:
         payload = read_checkpoint(ckpt_path, map_location=device)
         saved = jsonable(train_settings_of(payload))  # settings added since the run started: their defaults
         # stop_at only says where the same trajectory ends: a stopped run may be resumed further;
@@ -191,7 +193,9 @@ def train_model(model_config: LARTConfig, tc: TrainConfig, out: str | Path, resu
         sched.load_state_dict(payload["scheduler"])
         generator.set_state(payload["generator"])
         step, elapsed = payload["step"], payload["metrics"].get("elapsed_s", 0.0)
-        start_sha = payload["metrics"].get("init_from_sha256", start_sha)  # the start's, not today's file
+        # the digest recorded when the run began, not the file the name holds today (None for
+        # runs made before digests were recorded: a guess would claim a start it cannot know)
+        start_sha = payload["metrics"].get("init_from_sha256")
         if payload["metrics"].get("world_size", 1) != world:
             raise InputError(f"{ckpt_path} was trained on {payload['metrics'].get('world_size', 1)} processes; "
                              f"resume it on as many (this is {world}), or the data shards would change")
