@@ -144,7 +144,7 @@ class SPAdaINResBlock(nn.Module):
 
         The block's output is conv2(a) + conv_res(b) and goes straight into `after`, all
         linear: after(conv2(a) + conv_res(b)) = [A W2, A W_res] [a; b] + A (b2 + b_res) + b_A.
-        One matrix product of width 2C -> out then replaces three (C -> C twice, then C -> out).
+        Two products C -> out (`fused_second_half`) then replace three (C -> C twice, then C -> out).
 
         Returns:
             (weight (out, 2 C), bias (out,) or None), for `fused_second_half`.

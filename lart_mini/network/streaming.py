@@ -17,7 +17,7 @@ The result equals `SPAdaINDecoder.forward` up to float rounding (sums in another
 
 Two products are also regrouped, since nothing nonlinear lies between their factors: each
 block's two output Linears and the Linear after the block (the next projection, or the
-head) become one product (`SPAdaINResBlock.fused_output`), and the decoder's first Linear
+head) are folded into products straight to the next width (`SPAdaINResBlock.fused_output`), and the decoder's first Linear
 is applied to the attention's values instead of to each vertex's latent (`decode_folded`).
 On the shipped model that takes the matrix products per target vertex and frame from
 about 389,000 to 255,000 multiply-adds.
