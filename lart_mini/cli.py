@@ -58,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="score the mirror average: the model and its left-right mirror image, averaged (twice the time)")
     e.add_argument("--self-correct", action="store_true",
                    help="score the model with part of its error on the target driven by itself taken off (one more window)")
+    e.add_argument("--rigid", action="store_true",
+                   help="score the answer refined as rigidly as possible towards the target's own surface")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -113,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also transfer the mirror images and average: less error, twice the time (human, quadruped)")
     tr.add_argument("--self-correct", action="store_true",
                     help="also transfer the target onto itself and take part of that error off: less error, one more window")
+    tr.add_argument("--rigid", action="store_true",
+                    help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

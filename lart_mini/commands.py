@@ -83,17 +83,18 @@ def evaluate(args) -> int:
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
-                                    self_correct=args.self_correct)
+                                    self_correct=args.self_correct, rigid=args.rigid)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
-                                       mirror=args.mirror, self_correct=args.self_correct)
+                                       mirror=args.mirror, self_correct=args.self_correct, rigid=args.rigid)
                               for split in args.splits]}
-    how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct)) if on]
+    how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
+                                 ("rigidly refined", args.rigid)) if on]
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
     print(report(result))
     if args.json:
         Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
-                                               "mirror": args.mirror, "self_correct": args.self_correct,
+                                               "mirror": args.mirror, "self_correct": args.self_correct, "rigid": args.rigid,
                                                **result}, indent=2))
     return 0
 
@@ -234,7 +235,7 @@ def transfer(args) -> int:
 
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
     frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror,
-                      self_correct=args.self_correct).numpy()
+                      self_correct=args.self_correct, rigid=args.rigid, target_faces=target.faces).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

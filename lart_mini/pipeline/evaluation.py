@@ -19,6 +19,7 @@ from lart_mini.network.losses import pmd
 from lart_mini.network.model import LART
 from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
+from .rigid import RigidRefiner
 from .self_correct import SelfCorrected
 
 
@@ -56,7 +57,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human", mirror: bool = False,
-             self_correct: bool = False) -> dict:
+             self_correct: bool = False, rigid: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -70,6 +71,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         mirror: score the mirror average of the model (`lart_mini.pipeline.mirror`).
         self_correct: score the model with its self-transfer error partly taken off
             (`lart_mini.pipeline.self_correct`; after the mirror average, with both).
+        rigid: score the answer refined as rigidly as possible towards the target's own
+            surface (`lart_mini.pipeline.rigid`; after the other two).
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -103,6 +106,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             pred = (run(driving, target) if window is None
                     else transfer(model, driving, target, window=window, overlap=0, mirror=mirror,
                                   self_correct=self_correct))
+            if rigid:
+                pred = torch.stack([RigidRefiner(tg, it["target_faces"])(p) for p, tg, it in zip(pred, target, items)])
         for b, (trip, it) in enumerate(zip(trips, items)):
             # faces differ per sample (re-indexed to each sample's shuffled vertex order)
             rows.append({"family": trip.info["family"],
@@ -161,7 +166,7 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 @torch.no_grad()
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
-                    self_correct: bool = False) -> dict:
+                    self_correct: bool = False, rigid: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
@@ -169,7 +174,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
     original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`: as `evaluate`.
+    `self_correct`, `rigid`: as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
@@ -183,6 +188,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
             trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
             it = TripletDataset.tensors(trip)
             pred = None if model is None else run(it["driving"][None], it["target"][None])[0]
+            if rigid and pred is not None:
+                pred = RigidRefiner(it["target"], it["target_faces"])(pred)
             rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                 keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **_summary(rows, model is not None)}
@@ -190,16 +197,18 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 
 
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
-                       smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False) -> dict:
+                       smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
+                       rigid: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
     the seen split onto the 6,890-vertex body ("seen_smpl", `smpl_samples`) and the bodies
     that are not the template's own (`evaluate_bodies`, `body_samples`). `mirror`,
-    `self_correct`: all of it for the model's mirror average (`lart_mini.pipeline.mirror`),
-    self-corrected (`lart_mini.pipeline.self_correct`), or both.
+    `self_correct`, `rigid`: all of it for the model's mirror average (`lart_mini.pipeline.mirror`),
+    self-corrected (`lart_mini.pipeline.self_correct`), rigidly refined (`lart_mini.pipeline.rigid`),
+    or any of them together.
     """
-    how = {"mirror": mirror, "self_correct": self_correct}
+    how = {"mirror": mirror, "self_correct": self_correct, "rigid": rigid}
     out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":

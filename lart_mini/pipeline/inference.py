@@ -8,12 +8,13 @@ from pathlib import Path
 
 import torch
 
-from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_points, scale_factor
+from lart_mini.meshes.validate import HUMAN_SCALE, InputError, check_faces, check_points, scale_factor
 from lart_mini.network.cache import EncodedFrames
 from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
+from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
 
 PRETRAINED = "lart_small.pt"
@@ -84,7 +85,7 @@ def window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
              overlap: int = 1, frames_per_pass: int = 3, vertex_chunk: int = DECODE_CHUNK,
              scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
-             self_correct: bool = False) -> torch.Tensor:
+             self_correct: bool = False, rigid: bool = False, target_faces=None) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -114,12 +115,16 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         self_correct: also transfer the target onto itself and take part (`ALPHA`) of that
             answer's error off every frame (`lart_mini.pipeline.self_correct`): less error
             for one more window per target. With `mirror`, the self-transfer is mirror-averaged too.
+        rigid: refine every output frame towards a surface made of the target's own patches,
+            turned (`lart_mini.pipeline.rigid`, as rigid as possible): a smoother skin and
+            less error, after `mirror` and `self_correct`. Needs `target_faces`.
+        target_faces: int array or LongTensor of shape (F, 3), the target's triangles (for `rigid`).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
         on the target's bounding-box centre, in the target's units. A sequence of at most
         `window` frames gives exactly `model(driving, target)` (`MirrorAveraged(model)`
-        with `mirror`, `SelfCorrected(...)` of it with `self_correct`).
+        with `mirror`, `SelfCorrected(...)` of it with `self_correct`), `rigid` refined.
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -137,6 +142,10 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     if driving.shape[0] != target.shape[0]:
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
+    if rigid and target_faces is None:
+        raise InputError("rigid refinement needs the target's triangles: pass target_faces=(F, 3) indices")
+    if rigid:  # before the model runs, so a bad mesh costs nothing
+        target_faces = check_faces(target_faces, target.shape[1], "target_faces")
     d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
     # in the model's float type: a float64 model (the equivalence tests) computes in float64
     weights = next(model.parameters())
@@ -152,6 +161,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
 
     out = (correct_by_self_transfer(answer, driving, target, frames=min(window, driving.shape[1]))
            if self_correct else answer(driving, target))
+    if rigid:  # the target's own work (a factorisation, the rounds' map) once per target
+        out = torch.stack([RigidRefiner(t, target_faces)(o) for t, o in zip(target, out)])
     out = out / t_scale  # back in the target's own units
     return out[0] if single else out
 
@@ -222,7 +233,7 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
 @torch.no_grad()
 def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3,
             scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
-            self_correct: bool = False) -> torch.Tensor:
+            self_correct: bool = False, rigid: bool = False, template_faces=None) -> torch.Tensor:
     """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
 
     The model only reads the driving meshes through order-invariant pooled and attended
@@ -234,10 +245,13 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
         template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
         mirror: average with the mirror images' answer, as `transfer` does.
         self_correct: take off part of the self-transfer's error, as `transfer` does.
+        rigid, template_faces: refine towards the template's own surface, as `transfer` does
+            (`target_faces`).
 
     Returns:
         FloatTensor of shape (T, N2, 3), metres.
     """
     noisy = check_points(noisy, "noisy", dims=(3,))
     template = check_points(template, "template")
-    return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror, self_correct=self_correct)
+    return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror, self_correct=self_correct,
+                    rigid=rigid, target_faces=template_faces)
