@@ -44,8 +44,9 @@ from lart_mini.network.edges import unique_edges
 WEIGHT = 75.0
 #: Rotation / position rounds, and patches each turned as one (chosen with WEIGHT).
 ITERATIONS, ANCHORS = 20, 256
-#: Right-hand sides solved at a time while the map is made (bounds an (N, columns) array).
-_COLUMNS = 256
+#: Right-hand sides per call of SuperLU's solve: it slows down per column beyond a few (at
+#: 28,000 vertices, 256 columns took 4.6 s in one call and 0.45 s four at a time, 2-core EPYC).
+_COLUMNS = 4
 
 
 def nearest_rotations(covariance: np.ndarray) -> np.ndarray:
@@ -164,11 +165,19 @@ class RigidRefiner:
         # Over the target's whole area A: the same balance on a hand as on a body, in any unit.
         self._pull = weight / area.sum() * np.maximum(area, 1e-9 * max(area.mean(), 1e-12))  # (N,)
         laplacian = sparse.diags(np.asarray(w.tocsr().sum(axis=1)).ravel()) - w.tocsr()
-        self._solve = sparse_linalg.splu(sparse.csc_matrix(laplacian + sparse.diags(self._pull))).solve
+        # Symmetric and positive definite: a symmetric ordering and no pivoting halve the factors' fill.
+        self._factor = sparse_linalg.splu(sparse.csc_matrix(laplacian + sparse.diags(self._pull)),
+                                          permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                          options={"SymmetricMode": True})
         # The rounds' linear part: rotations' columns (3 M, 3) -> covariances' rows (3 M, 3).
-        self._map = np.concatenate([self._covariance @ self._solve(self._turned[:, s:s + _COLUMNS].toarray())
-                                    for s in range(0, 3 * m, _COLUMNS)], axis=1)  # (3 M, 3 M)
+        self._map = np.concatenate([self._covariance @ self._solve(self._turned[:, s:s + 64].toarray())
+                                    for s in range(0, 3 * m, 64)], axis=1)  # (3 M, 3 M), 64 columns at a time
         self.patches = m
+
+    def _solve(self, rhs: np.ndarray) -> np.ndarray:
+        """(L + diag(pull))^-1 rhs for rhs (N, K), `_COLUMNS` columns a call."""
+        return np.concatenate([self._factor.solve(np.ascontiguousarray(rhs[:, s:s + _COLUMNS]))
+                               for s in range(0, rhs.shape[1], _COLUMNS)], axis=1)
 
     def __call__(self, answer: torch.Tensor) -> torch.Tensor:
         """The refined answer.
