@@ -29,7 +29,7 @@ from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.pipeline.mirror import check_symmetric, mirror
-from release_pairs import body_pairs  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, family_rows  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 OUT = Path(__file__).with_suffix(".md")
@@ -61,12 +61,7 @@ def split_table(name: str, split: str, rows: list[dict]) -> list[str]:
     lines = [f"| {name} {split} | {plain.mean() * 1e4:.2f} | {avg.mean() * 1e4:.2f} | {gain.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] "
              f"| {(gain > 0).sum()} of {len(gain)} | {np.mean([r['normals_plain'] for r in rows]):.1f} "
              f"| {np.mean([r['normals_mirror'] for r in rows]):.1f} |"]
-    families = []
-    for fam in sorted({r["family"] for r in rows}):
-        sel = [r for r in rows if r["family"] == fam]
-        still = np.mean([r["still"] for r in sel])
-        families.append(f"| {name} {split}: {fam} | {len(sel)} | {np.mean([r['plain'] for r in sel]) / still:.3f} "
-                        f"| {np.mean([r['mirror'] for r in sel]) / still:.3f} |")
+    families = family_rows(f"{name} {split}", rows, ("plain", "mirror"))
     return lines, families
 
 

@@ -1,15 +1,23 @@
 """The human's target bodies scored with an inference option, beside the checkpoint's plain release figures.
 
-Shared by `mirror_average.py` and `self_correct.py` (run as scripts, each finds this file
+Shared by `mirror_average.py`, `self_correct.py` and `rigid.py` (run as scripts, each finds this file
 beside it): the 6,890-vertex target and every body variant, 32 seen samples each, the same
-samples as the checkpoint's eval.json, which holds the plain model's figures.
+samples as the checkpoint's eval.json, which holds the plain model's figures; each family's
+ratio to no motion; and what an option costs in `transfer`, timed in turns.
 """
 from __future__ import annotations
 
 import json
+import time
+
+import numpy as np
+import torch
+
+from data_gen.dataset import TripletConfig, make_triplet
 
 from lart_mini.pipeline.checkpoint import shipped
 from lart_mini.pipeline.evaluation import evaluate, evaluate_bodies
+from lart_mini.pipeline.inference import transfer
 
 SAMPLES = 32
 
@@ -26,3 +34,43 @@ def body_pairs(model, name: str, **how) -> list[tuple[str, dict, dict]]:
     pairs += [(variant, stored["bodies"][variant], r)
               for variant, r in evaluate_bodies(model, samples=SAMPLES, **how).items()]
     return pairs
+
+
+def family_rows(label: str, rows: list[dict], keys: tuple[str, ...]) -> list[str]:
+    """Table rows `| label: family | samples | ratio | ... |`, one per motion family, sorted.
+
+    Each ratio is the family's mean of a key of `rows` (PMD, m^2) over its mean no-motion PMD
+    (`rows[i]["still"]`), for each of `keys` in turn.
+    """
+    lines = []
+    for family in sorted({r["family"] for r in rows}):
+        sel = [r for r in rows if r["family"] == family]
+        still = np.mean([r["still"] for r in sel])
+        lines.append(f"| {label}: {family} | {len(sel)} | "
+                     + " | ".join(f"{np.mean([r[k] for r in sel]) / still:.3f}" for k in keys) + " |")
+    return lines
+
+
+@torch.no_grad()
+def cost_rows(model, frames: int = 30, rounds: int = 3, **option) -> list[str]:
+    """Table rows `| N2 | plain | with option | ratio |`, ms per output frame of `transfer`.
+
+    `frames` SMPL-sized driving frames onto the 6,890- and the 28,000-vertex target, plain and
+    with `option` (`transfer`'s keywords, e.g. self_correct=True; the target's faces are passed
+    too), timed in turns, medians of `rounds`.
+    """
+    lines = []
+    for resolution in ("smpl", "detailed"):
+        s = make_triplet(TripletConfig(split="seen", frames=frames, driving_resolution="smpl",
+                                       target_resolution=resolution), 0)
+        d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
+        transfer(model, d[:3], t, target_faces=s.target_faces, **option)  # warm-up
+        times = {False: [], True: []}
+        for _ in range(rounds):
+            for on in (False, True):
+                start = time.perf_counter()
+                transfer(model, d, t, target_faces=s.target_faces, **(option if on else {}))
+                times[on].append((time.perf_counter() - start) * 1000 / frames)
+        plain, with_option = (float(np.median(times[k])) for k in (False, True))
+        lines.append(f"| {t.shape[0]:,} | {plain:.1f} | {with_option:.1f} | x{with_option / plain:.2f} |")
+    return lines

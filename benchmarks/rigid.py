@@ -30,16 +30,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
+from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci
-from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.rigid import ANCHORS, ITERATIONS, WEIGHT, RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
-from release_pairs import body_pairs  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 #: The choice grid, and its samples at 1,200 and 6,890 target vertices (seen split, seed 1).
@@ -102,26 +101,6 @@ def split_rows(model, split: str, domain: str) -> list[dict]:
     return rows
 
 
-@torch.no_grad()
-def cost(model) -> list[str]:
-    """Table rows: ms per output frame of `transfer`, plain and refined, timed in turns."""
-    lines = []
-    for resolution in ("smpl", "detailed"):
-        s = make_triplet(TripletConfig(split="seen", frames=COST_FRAMES, driving_resolution="smpl",
-                                       target_resolution=resolution), 0)
-        d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
-        transfer(model, d[:3], t, rigid=True, target_faces=s.target_faces)  # warm-up
-        times = {False: [], True: []}
-        for _ in range(COST_ROUNDS):
-            for rigid in (False, True):
-                start = time.perf_counter()
-                transfer(model, d, t, rigid=rigid, target_faces=s.target_faces)
-                times[rigid].append((time.perf_counter() - start) * 1000 / COST_FRAMES)
-        plain, refined = (float(np.median(times[k])) for k in (False, True))
-        lines.append(f"| {t.shape[0]:,} | {plain:.1f} | {refined:.1f} | x{refined / plain:.2f} |")
-    return lines
-
-
 def mean(rows, key) -> float:
     return float(np.mean([r[key] for r in rows]))
 
@@ -141,12 +120,7 @@ def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str
                f"| {mean(rows, 'edges_plain'):.3f} -> {mean(rows, 'edges_rigid'):.3f} "
                f"| {mean(rows, 'corrected') * 1e4:.2f} | {mean(rows, 'both') * 1e4:.2f} "
                f"({mean(rows, 'normals_both'):.1f} deg) |"]
-    families = []
-    for fam in sorted({r["family"] for r in rows}):
-        sel = [r for r in rows if r["family"] == fam]
-        still = mean(sel, "still")
-        families.append(f"| {name} {split}: {fam} | {len(sel)} | {mean(sel, 'plain') / still:.3f} "
-                        f"| {mean(sel, 'rigid') / still:.3f} | {mean(sel, 'both') / still:.3f} |")
+    families = family_rows(f"{name} {split}", rows, ("plain", "rigid", "both"))
     return summary, families
 
 
@@ -172,7 +146,7 @@ def main(names: list[str]) -> None:
                        f"| {p['normal_error_deg']:.1f} -> {r['normal_error_deg']:.1f} "
                        f"| {p['edge_distortion']:.3f} -> {r['edge_distortion']:.3f} |"
                        for label, p, r in plain_bodies]
-            costs = cost(model)
+            costs = cost_rows(model, COST_FRAMES, COST_ROUNDS, rigid=True)
     setting = f"weight {WEIGHT:g}, {ANCHORS} patches, {ITERATIONS} rounds"
     text = [
         "# Rigid refinement: each checkpoint plain and with its answer made of the target's own patches, turned",

@@ -28,16 +28,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
+from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci
-from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.mirror import MirrorAveraged
 from lart_mini.pipeline.self_correct import ALPHA, AnchorFrames, self_correct, self_error
-from release_pairs import body_pairs  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 ALPHAS = (0.25, 0.4, 0.5, 0.6, 0.75, 1.0)
@@ -74,26 +73,6 @@ def split_rows(model, split: str, domain: str, with_mirror: bool) -> list[dict]:
     return rows
 
 
-@torch.no_grad()
-def cost(model) -> list[str]:
-    """Table rows: ms per output frame of `transfer`, plain and self-corrected, timed in turns."""
-    lines = []
-    for resolution in ("smpl", "detailed"):
-        s = make_triplet(TripletConfig(split="seen", frames=COST_FRAMES, driving_resolution="smpl",
-                                       target_resolution=resolution), 0)
-        d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
-        transfer(model, d[:3], t, self_correct=True)  # warm-up
-        times = {False: [], True: []}
-        for _ in range(COST_ROUNDS):
-            for corrected in (False, True):
-                start = time.perf_counter()
-                transfer(model, d, t, self_correct=corrected)
-                times[corrected].append((time.perf_counter() - start) * 1000 / COST_FRAMES)
-        plain, corrected = (float(np.median(times[k])) for k in (False, True))
-        lines.append(f"| {t.shape[0]:,} | {plain:.1f} | {corrected:.1f} | x{corrected / plain:.2f} |")
-    return lines
-
-
 def mean(rows, key) -> float:
     return float(np.mean([r[key] for r in rows]))
 
@@ -115,12 +94,7 @@ def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str
                f"| {mean(rest, 'plain') * 1e4:.2f} -> {mean(rest, ALPHA) * 1e4:.2f} "
                f"| {mean(rows, 'normals_plain'):.1f} -> {mean(rows, 'normals'):.1f} "
                f"| {mean(rows, 'edges_plain'):.3f} -> {mean(rows, 'edges'):.3f}{mirrored} |"]
-    families = []
-    for fam in sorted({r["family"] for r in rows}):
-        sel = [r for r in rows if r["family"] == fam]
-        still = mean(sel, "still")
-        families.append(f"| {name} {split}: {fam} | {len(sel)} | {mean(sel, 'plain') / still:.3f} "
-                        f"| {mean(sel, ALPHA) / still:.3f} |")
+    families = family_rows(f"{name} {split}", rows, ("plain", ALPHA))
     return sweep, summary, families
 
 
@@ -142,7 +116,7 @@ def main(names: list[str]) -> None:
                        f"| {p['pmd'] / p['no_motion_pmd']:.3f} -> {r['pmd'] / r['no_motion_pmd']:.3f} "
                        f"| {p['normal_error_deg']:.1f} -> {r['normal_error_deg']:.1f} |"
                        for label, p, r in body_pairs(model, name, self_correct=True)]
-            costs = cost(model)
+            costs = cost_rows(model, COST_FRAMES, COST_ROUNDS, self_correct=True)
     text = [
         "# Self-correction: each checkpoint plain and with its self-transfer error partly taken off",
         "",
