@@ -17,7 +17,8 @@ from lart_mini.cli import main as cli
 from lart_mini.meshes.validate import InputError
 from lart_mini.network.losses import centre
 from lart_mini.pipeline.evaluation import evaluate
-from lart_mini.pipeline.rigid import RigidRefiner, cotangent_weights, lumped_areas, nearest_rotations, patches, refine
+from lart_mini.network.density import vertex_areas
+from lart_mini.pipeline.rigid import RigidRefiner, cotangent_weights, nearest_rotations, patches, refine
 
 
 def _rotation(angle, axis=(0.3, 1.0, -0.2)):
@@ -56,7 +57,8 @@ def test_the_energy_weights_are_the_surface_integrals():
     lap = np.asarray(gw.sum(axis=1)).ravel()[:, None] * gv - gw @ gv  # (N, 3)
     centre_of_face = np.flatnonzero(np.isclose(np.abs(gv).max(1), 0.5) & (np.sort(np.abs(gv), axis=1)[:, 1] < 0.3))
     assert centre_of_face.size and np.abs(lap[centre_of_face]).max() < 1e-12
-    assert np.isclose(lumped_areas(v, f).sum(), trimesh.Trimesh(v, f).area)
+    # the pull is weight x each vertex's share of the surface: it sums to the weight
+    assert np.isclose(RigidRefiner(v, f, weight=50.0)._pull.sum(), 50.0)
 
 
 def _alternating(answer, v, f, weight, iterations, anchors):
@@ -69,7 +71,8 @@ def _alternating(answer, v, f, weight, iterations, anchors):
     w = cotangent_weights(v, f).tocoo()
     i, j, wij = w.row, w.col, w.data
     e = v[i] - v[j]
-    pull = weight / lumped_areas(v, f).sum() * lumped_areas(v, f)
+    area = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)  # (F,)
+    pull = weight * np.bincount(f.ravel(), np.repeat(area / 3, 3), minlength=len(v)) / area.sum()
     matrix = sp.diags(np.asarray(w.sum(axis=1)).ravel()) - w + sp.diags(pull)
     out = []
     for p in answer:
@@ -122,7 +125,7 @@ def test_noise_on_a_moved_target_is_mostly_taken_off_and_its_mean_kept():
     out = refine(torch.from_numpy(noisy), v, f).numpy()
     assert np.sqrt(((out - clean) ** 2).mean()) < 0.3 * np.sqrt(((noisy - clean) ** 2).mean())
     # the pull is area weighted: the area-weighted mean position does not drift
-    m = lumped_areas(v, f)[:, None]
+    m = vertex_areas(torch.from_numpy(v), torch.from_numpy(f)).numpy()  # (N, 1)
     assert np.abs((m * (out - noisy)).sum(0) / m.sum()).max() < 1e-3
 
 

@@ -142,9 +142,9 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     if driving.shape[0] != target.shape[0]:
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
-    if rigid and target_faces is None:
-        raise InputError("rigid refinement needs the target's triangles: pass target_faces=(F, 3) indices")
     if rigid:  # before the model runs, so a bad mesh costs nothing
+        if target_faces is None:
+            raise InputError("rigid refinement needs the target's triangles: pass target_faces=(F, 3) indices")
         target_faces = check_faces(target_faces, target.shape[1], "target_faces")
     d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
     # in the model's float type: a float64 model (the equivalence tests) computes in float64

@@ -38,6 +38,7 @@ import torch
 
 from lart_mini.meshes.validate import InputError, check_faces
 from lart_mini.network.attention import farthest_point_indices
+from lart_mini.network.density import vertex_areas
 from lart_mini.network.edges import unique_edges
 
 #: Pull towards the model's answer, times the target's area (chosen on the seen split; benchmarks/rigid.md).
@@ -93,13 +94,6 @@ def cotangent_weights(vertices: np.ndarray, faces: np.ndarray) -> sparse.csr_mat
     return w
 
 
-def lumped_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(N,) a third of every incident face's area, m^2 (vertex_areas without the normalisation)."""
-    corners = vertices[faces]  # (F, 3, 3)
-    area = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1) / 2
-    return np.bincount(faces.ravel(), np.repeat(area / 3, 3), minlength=len(vertices))
-
-
 def patches(vertices: np.ndarray, faces: np.ndarray, anchors: int) -> np.ndarray:
     """(N,) each vertex's patch in [0, M): the nearest of M farthest-point anchors along the mesh's edges.
 
@@ -147,7 +141,8 @@ class RigidRefiner:
         n = len(q)
         owner = patches(q, f, anchors)
         m = int(owner.max()) + 1
-        w = cotangent_weights(q, f).tocoo()
+        weights = cotangent_weights(q, f)  # (N, N) CSR
+        w = weights.tocoo()
         i, j = w.row, w.col
         edge = q[i] - q[j]  # (E, 3): every directed edge at rest
         # Per axis a, E_a[i, j] = w_ij (q_i - q_j)_a, and c_i = sum_j w_ij (q_i - q_j).
@@ -160,11 +155,11 @@ class RigidRefiner:
         # The solve's right-hand side 1/2 sum_j w_ij (R_c(i) + R_c(j)) e_ij is K @ (R's columns
         # stacked, (3 M, 3)), with K = [1/2 (diag(c_a) + E_a) member for a]: (N, 3 M).
         self._turned = sparse.hstack([0.5 * (sparse.diags(centre[:, a]) + edges[a]) @ member for a in range(3)]).tocsc()
-        area = lumped_areas(q, f)
+        # m_i / A, the surface's shares: the same balance on a hand as on a body, in any unit.
+        share = vertex_areas(torch.from_numpy(q), torch.from_numpy(f))[:, 0].numpy()  # (N,), sums to 1
         # A vertex in no face has no edges: a small pull keeps the matrix invertible and leaves it at the answer.
-        # Over the target's whole area A: the same balance on a hand as on a body, in any unit.
-        self._pull = weight / area.sum() * np.maximum(area, 1e-9 * max(area.mean(), 1e-12))  # (N,)
-        laplacian = sparse.diags(np.asarray(w.tocsr().sum(axis=1)).ravel()) - w.tocsr()
+        self._pull = weight * np.maximum(share, 1e-9 / n)  # (N,)
+        laplacian = sparse.diags(np.asarray(weights.sum(axis=1)).ravel()) - weights
         # Symmetric and positive definite: a symmetric ordering and no pivoting halve the factors' fill.
         self._factor = sparse_linalg.splu(sparse.csc_matrix(laplacian + sparse.diags(self._pull)),
                                           permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
@@ -200,13 +195,12 @@ class RigidRefiner:
         pulled = self._solve(self._pull[:, None] * columns)  # (N, T * 3): L^-1 of the pull's share
         offset = self._covariance @ pulled  # (3 M, T * 3): the covariances' part that no rotation changes
         cov = self._covariance @ columns  # the first round's rotations are those of the answer itself
-        for _ in range(self.iterations):
+        for round_ in range(self.iterations + 1):  # the last round's rotations give the positions
             # rows (a, c) and columns (t, b) -> S[t, c, a, b]
             r = nearest_rotations(cov.reshape(3, m, T, 3).transpose(2, 1, 0, 3))  # (T, M, 3, 3)
             stacked = r.transpose(3, 1, 0, 2).reshape(3 * m, 3 * T)  # R[t, c, b, a] at row (a, c), column (t, b)
-            cov = self._map @ stacked + offset
-        r = nearest_rotations(cov.reshape(3, m, T, 3).transpose(2, 1, 0, 3))
-        stacked = r.transpose(3, 1, 0, 2).reshape(3 * m, 3 * T)
+            if round_ < self.iterations:
+                cov = self._map @ stacked + offset
         x = self._solve(self._turned @ stacked) + pulled  # (N, T * 3)
         out = x.reshape(n, T, 3).transpose(1, 0, 2)
         return torch.from_numpy(out[0] if p.ndim == 2 else out).to(answer.device, answer.dtype)
