@@ -54,30 +54,37 @@ def scores(x, gt, faces) -> tuple[float, float, float]:
 
 
 @torch.no_grad()
-def choice(model) -> list[str]:
-    """Table rows of the grid on the seen split's seed-1 samples, at both resolutions."""
+def grid_rows(model, label: str, samples: int, weights, patches, rounds, **config) -> list[str]:
+    """Table rows `| label | setting | PMD | normals | edge distortion |`: the plain answer and
+    every (weight, patches, rounds) of the grid, means over the seen split's first `samples`
+    of seed 1 (`config`: more TripletConfig fields, e.g. domain or target_resolution)."""
+    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=samples, seed=1, **config))
+    got = {}
+    for i in range(samples):
+        t = TripletDataset.tensors(ds.triplet(i))
+        tg, gt, faces = t["target"], t["ground_truth"], t["target_faces"]
+        plain = model(t["driving"][None], tg[None])[0]
+        got.setdefault("plain", []).append(scores(plain, gt, faces))
+        for w in weights:
+            for m in patches:
+                refiner = RigidRefiner(tg, faces, w, 0, m)  # the target's work once for every number of rounds
+                for k in rounds:
+                    refiner.iterations = k
+                    got.setdefault((w, m, k), []).append(scores(refiner(plain), gt, faces))
     lines = []
-    for resolution, samples in CHOICE_SAMPLES.items():
-        ds = TripletDataset(TripletConfig(split="seen", frames=3, length=samples, seed=1, target_resolution=resolution))
-        got = {}
-        for i in range(samples):
-            t = TripletDataset.tensors(ds.triplet(i))
-            tg, gt, faces = t["target"], t["ground_truth"], t["target_faces"]
-            plain = model(t["driving"][None], tg[None])[0]
-            got.setdefault("plain", []).append(scores(plain, gt, faces))
-            for w in WEIGHTS:
-                for m in PATCHES:
-                    refiner = RigidRefiner(tg, faces, w, 0, m)
-                    for k in ROUNDS:
-                        refiner.iterations = k
-                        got.setdefault((w, m, k), []).append(scores(refiner(plain), gt, faces))
-        n = 1200 if resolution == "small" else 6890
-        for key, rows in got.items():
-            p, normals, edges = np.mean(rows, axis=0)
-            label = "plain" if key == "plain" else f"weight {key[0]:g}, {key[1]} patches, {key[2]} rounds"
-            mark = " (the package's)" if key == (WEIGHT, ANCHORS, ITERATIONS) else ""
-            lines.append(f"| {n:,} | {label}{mark} | {p * 1e4:.3f} | {normals:.2f} | {edges:.3f} |")
+    for key, rows in got.items():
+        p, normals, edges = np.mean(rows, axis=0)
+        setting = "plain" if key == "plain" else f"weight {key[0]:g}, {key[1]} patches, {key[2]} rounds"
+        mark = " (the package's)" if key == (WEIGHT, ANCHORS, ITERATIONS) else ""
+        lines.append(f"| {label} | {setting}{mark} | {p * 1e4:.3f} | {normals:.2f} | {edges:.3f} |")
     return lines
+
+
+def choice(model) -> list[str]:
+    """Table rows of the grid on the human's seen split (seed 1), at 1,200 and 6,890 target vertices."""
+    return [row for resolution, samples in CHOICE_SAMPLES.items()
+            for row in grid_rows(model, "1,200" if resolution == "small" else "6,890", samples,
+                                 WEIGHTS, PATCHES, ROUNDS, target_resolution=resolution)]
 
 
 @torch.no_grad()
