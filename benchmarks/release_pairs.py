@@ -1,6 +1,6 @@
 """The human's target bodies scored with an inference option, beside the checkpoint's plain release figures.
 
-Shared by `mirror_average.py`, `self_correct.py` and `rigid.py` (run as scripts, each finds this file
+Shared by `mirror_average.py`, `self_correct.py`, `rigid.py` and `via_rest.py` (run as scripts, each finds this file
 beside it): the 6,890-vertex target and every body variant, 32 seen samples each, the same
 samples as the checkpoint's eval.json, which holds the plain model's figures; each family's
 ratio to no motion; and what an option costs in `transfer`, timed in turns.
@@ -52,17 +52,17 @@ def family_rows(label: str, rows: list[dict], keys: tuple[str, ...]) -> list[str
 
 
 @torch.no_grad()
-def cost_rows(model, frames: int = 30, rounds: int = 3, **option) -> list[str]:
+def cost_rows(model, frames: int = 30, rounds: int = 3, index: int = 0, **option) -> list[str]:
     """Table rows `| N2 | plain | with option | ratio |`, ms per output frame of `transfer`.
 
     `frames` SMPL-sized driving frames onto the 6,890- and the 28,000-vertex target, plain and
     with `option` (`transfer`'s keywords, e.g. self_correct=True; the target's faces are passed
-    too), timed in turns, medians of `rounds`.
+    too), timed in turns, medians of `rounds`; the seen split's sample `index`.
     """
     lines = []
     for resolution in ("smpl", "detailed"):
         s = make_triplet(TripletConfig(split="seen", frames=frames, driving_resolution="smpl",
-                                       target_resolution=resolution), 0)
+                                       target_resolution=resolution), index)
         d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
         transfer(model, d[:3], t, target_faces=s.target_faces, **option)  # warm-up
         times = {False: [], True: []}

@@ -58,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="score the mirror average: the model and its left-right mirror image, averaged (twice the time)")
     e.add_argument("--self-correct", action="store_true",
                    help="score the model with part of its error on the target driven by itself taken off (one more window)")
+    e.add_argument("--via-rest", action="store_true",
+                   help="score the answer blended with the transfer onto the target brought to rest by the model first")
     e.add_argument("--rigid", action="store_true",
                    help="score the answer refined as rigidly as possible towards the target's own surface")
     e.set_defaults(func=commands.evaluate)
@@ -115,6 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also transfer the mirror images and average: less error, twice the time (human, quadruped)")
     tr.add_argument("--self-correct", action="store_true",
                     help="also transfer the target onto itself and take part of that error off: less error, one more window")
+    tr.add_argument("--via-rest", action="store_true",
+                    help="for a posed target, bring it to rest with the model first and blend in the transfer onto "
+                         "that: less error onto posed targets, about twice the time")
     tr.add_argument("--rigid", action="store_true",
                     help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
     tr.add_argument("--force", action="store_true", help="replace an existing output")

@@ -83,18 +83,20 @@ def evaluate(args) -> int:
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
-                                    self_correct=args.self_correct, rigid=args.rigid)
+                                    self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
-                                       mirror=args.mirror, self_correct=args.self_correct, rigid=args.rigid)
+                                       mirror=args.mirror, self_correct=args.self_correct, via_rest=args.via_rest,
+                                       rigid=args.rigid)
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
-                                 ("rigidly refined", args.rigid)) if on]
+                                 ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid)) if on]
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
     print(report(result))
     if args.json:
         Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
-                                               "mirror": args.mirror, "self_correct": args.self_correct, "rigid": args.rigid,
+                                               "mirror": args.mirror, "self_correct": args.self_correct,
+                                               "via_rest": args.via_rest, "rigid": args.rigid,
                                                **result}, indent=2))
     return 0
 
@@ -218,6 +220,7 @@ def transfer(args) -> int:
     from lart_mini.meshes.export import export_glb, export_obj_sequence
     from lart_mini.pipeline.inference import pretrained_for, transfer
     from lart_mini.pipeline.mirror import check_symmetric
+    from lart_mini.pipeline.via_rest import rest_body
     from lart_mini.meshes.meshio import from_y_up, load_mesh
 
     if bool(args.driving) == bool(args.motion):
@@ -235,7 +238,8 @@ def transfer(args) -> int:
 
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
     frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror,
-                      self_correct=args.self_correct, rigid=args.rigid, target_faces=target.faces).numpy()
+                      self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
+                      target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

@@ -21,6 +21,7 @@ from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
 from .self_correct import SelfCorrected
+from .via_rest import rest_body, via_rest as blend_via_rest
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -57,7 +58,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human", mirror: bool = False,
-             self_correct: bool = False, rigid: bool = False) -> dict:
+             self_correct: bool = False, via_rest: bool = False, rigid: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -71,8 +72,10 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         mirror: score the mirror average of the model (`lart_mini.pipeline.mirror`).
         self_correct: score the model with its self-transfer error partly taken off
             (`lart_mini.pipeline.self_correct`; after the mirror average, with both).
+        via_rest: score the answer blended with the transfer onto the target brought to rest
+            by the model (`lart_mini.pipeline.via_rest`, with the domain's template at rest).
         rigid: score the answer refined as rigidly as possible towards the target's own
-            surface (`lart_mini.pipeline.rigid`; after the other two).
+            surface (`lart_mini.pipeline.rigid`; after the others).
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -93,7 +96,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = _answering(model, mirror, self_correct)
+    run = _answering(model, mirror, self_correct, via_rest, domain)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -103,13 +106,18 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         gt = torch.stack([it["ground_truth"] for it in items]).to(device)
         pred = None
         if model is not None:
-            pred = (run(driving, target) if window is None
-                    else transfer(model, driving, target, window=window, overlap=0, mirror=mirror,
-                                  self_correct=self_correct))
-            if rigid:
-                pred = torch.stack([RigidRefiner(tg, it["target_faces"])(p) for p, tg, it in zip(pred, target, items)])
-        for b, (trip, it) in enumerate(zip(trips, items)):
             # faces differ per sample (re-indexed to each sample's shuffled vertex order)
+            refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
+            if window is None:
+                pred = run(driving, target, refiners)
+            else:  # one sample at a time: transfer takes one set of faces
+                pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
+                                             self_correct=self_correct, via_rest=via_rest,
+                                             target_faces=it["target_faces"], rest=rest_body(domain))
+                                    for d, tg, it in zip(driving, target, items)])
+            if rigid:
+                pred = torch.stack([refine(p) for refine, p in zip(refiners, pred)])
+        for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
                          "target": "target at rest" if trip.info["target_at_rest"] else "target posed",
                          **_scores(None if pred is None else pred[b], target[b], gt[b], it["target_faces"].to(device))})
@@ -119,12 +127,19 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     return out
 
 
-def _answering(model: LART | None, mirror: bool, self_correct: bool):
-    """What `evaluate` scores: the model, its mirror average, either self-corrected; None without a model."""
+def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bool = False, domain: str = "human"):
+    """What `evaluate` scores, (driving, target, refiners) -> answer: the model, its mirror average,
+    either self-corrected, any of them blended via the target at rest (`refiners`: each target's
+    RigidRefiner, for `via_rest`); None without a model."""
     if model is None:
         return None
-    run = MirrorAveraged(model) if mirror else model
-    return SelfCorrected(run) if self_correct else run
+    plain = MirrorAveraged(model) if mirror else model
+    corrected = SelfCorrected(plain)
+    final = corrected if self_correct else plain
+    if not via_rest:
+        return lambda driving, target, refiners=None: final(driving, target)
+    rest = rest_body(domain)
+    return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=corrected)
 
 
 def _groups(rows: list[dict], key: str, with_model: bool) -> dict:
@@ -166,7 +181,7 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 @torch.no_grad()
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
-                    self_correct: bool = False, rigid: bool = False) -> dict:
+                    self_correct: bool = False, via_rest: bool = False, rigid: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
@@ -174,22 +189,23 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
     original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`, `rigid`: as `evaluate`.
+    `self_correct`, `via_rest`, `rigid`: as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    run = _answering(model, mirror, self_correct)
+    run = _answering(model, mirror, self_correct, via_rest)
     out = {}
     for variant in ("original", *variants):
         rows = []
         for i in range(samples):
             trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
             it = TripletDataset.tensors(trip)
-            pred = None if model is None else run(it["driving"][None], it["target"][None])[0]
+            refiners = [RigidRefiner(it["target"], it["target_faces"])] if rigid or via_rest else None
+            pred = None if model is None else run(it["driving"][None], it["target"][None], refiners)[0]
             if rigid and pred is not None:
-                pred = RigidRefiner(it["target"], it["target_faces"])(pred)
+                pred = refiners[0](pred)
             rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                 keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **_summary(rows, model is not None)}
@@ -198,17 +214,18 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
                        smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
-                       rigid: bool = False) -> dict:
+                       via_rest: bool = False, rigid: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
     the seen split onto the 6,890-vertex body ("seen_smpl", `smpl_samples`) and the bodies
     that are not the template's own (`evaluate_bodies`, `body_samples`). `mirror`,
-    `self_correct`, `rigid`: all of it for the model's mirror average (`lart_mini.pipeline.mirror`),
-    self-corrected (`lart_mini.pipeline.self_correct`), rigidly refined (`lart_mini.pipeline.rigid`),
-    or any of them together.
+    `self_correct`, `via_rest`, `rigid`: all of it for the model's mirror average
+    (`lart_mini.pipeline.mirror`), self-corrected (`lart_mini.pipeline.self_correct`), blended
+    via the target at rest (`lart_mini.pipeline.via_rest`), rigidly refined
+    (`lart_mini.pipeline.rigid`), or any of them together.
     """
-    how = {"mirror": mirror, "self_correct": self_correct, "rigid": rigid}
+    how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid}
     out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":

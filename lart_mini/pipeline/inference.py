@@ -16,6 +16,7 @@ from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
+from .via_rest import rest_body, via_rest as blend_via_rest
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -85,7 +86,8 @@ def window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
 def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int = 3,
              overlap: int = 1, frames_per_pass: int = 3, vertex_chunk: int = DECODE_CHUNK,
              scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
-             self_correct: bool = False, rigid: bool = False, target_faces=None) -> torch.Tensor:
+             self_correct: bool = False, via_rest: bool = False, rigid: bool = False, target_faces=None,
+             rest: torch.Tensor | None = None) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -115,16 +117,24 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         self_correct: also transfer the target onto itself and take part (`ALPHA`) of that
             answer's error off every frame (`lart_mini.pipeline.self_correct`): less error
             for one more window per target. With `mirror`, the self-transfer is mirror-averaged too.
+        via_rest: for a posed target, first bring it to rest with the model (self-corrected,
+            and refined onto its own patches), transfer onto that as well and blend the two
+            answers (`lart_mini.pipeline.via_rest`): less error onto posed targets, for about
+            twice the time; a target at rest is left to the plain path. Needs `target_faces`.
         rigid: refine every output frame towards a surface made of the target's own patches,
             turned (`lart_mini.pipeline.rigid`, as rigid as possible): a smoother skin and
-            less error, after `mirror` and `self_correct`. Needs `target_faces`.
-        target_faces: int array or LongTensor of shape (F, 3), the target's triangles (for `rigid`).
+            less error, after the options above. Needs `target_faces`.
+        target_faces: int array or LongTensor of shape (F, 3), the target's triangles (for
+            `via_rest` and `rigid`).
+        rest: FloatTensor of shape (N0, 3), metres: a body at rest of the model's kind, the
+            driving sequence `via_rest` brings the target to rest with (default: the
+            human template at rest, `via_rest.rest_body()`).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
         on the target's bounding-box centre, in the target's units. A sequence of at most
         `window` frames gives exactly `model(driving, target)` (`MirrorAveraged(model)`
-        with `mirror`, `SelfCorrected(...)` of it with `self_correct`), `rigid` refined.
+        with `mirror`, `SelfCorrected(...)` of it with `self_correct`), blended `via_rest`, `rigid` refined.
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -142,10 +152,14 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     if driving.shape[0] != target.shape[0]:
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
-    if rigid:  # before the model runs, so a bad mesh costs nothing
+    if rigid or via_rest:  # before the model runs, so a bad mesh costs nothing
         if target_faces is None:
-            raise InputError("rigid refinement needs the target's triangles: pass target_faces=(F, 3) indices")
+            option = "rigid refinement" if rigid else "via_rest"
+            raise InputError(f"{option} needs the target's triangles: pass target_faces=(F, 3) indices")
         target_faces = check_faces(target_faces, target.shape[1], "target_faces")
+    if via_rest:
+        rest = rest_body() if rest is None else check_points(rest, "rest")
+        rest = rest * scale_factor(rest, "rest", scale)
     d_scale, t_scale = scale_factor(driving, "driving", scale), scale_factor(target, "target", scale)
     # in the model's float type: a float64 model (the equivalence tests) computes in float64
     weights = next(model.parameters())
@@ -159,10 +173,19 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     def answer(driving, target):  # the mirror average, or the plain transfer
         return mirror_average(run, driving, target) if mirror else run(driving, target)
 
-    out = (correct_by_self_transfer(answer, driving, target, frames=min(window, driving.shape[1]))
-           if self_correct else answer(driving, target))
-    if rigid:  # the target's own work (a factorisation, the rounds' map) once per target
-        out = torch.stack([RigidRefiner(t, target_faces)(o) for t, o in zip(target, out)])
+    frames = min(window, driving.shape[1])  # the self-transfer's and the unposing's window
+
+    def corrected(driving, target):
+        return correct_by_self_transfer(answer, driving, target, frames=frames)
+
+    # the target's own work (a factorisation, the rounds' map) once per target
+    refiners = [RigidRefiner(t, target_faces) for t in target] if rigid or via_rest else None
+    final = corrected if self_correct else answer
+    out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)), unpose=corrected,
+                          frames=frames)
+           if via_rest else final(driving, target))
+    if rigid:
+        out = torch.stack([refine(o) for refine, o in zip(refiners, out)])
     out = out / t_scale  # back in the target's own units
     return out[0] if single else out
 
@@ -233,7 +256,8 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
 @torch.no_grad()
 def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3,
             scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
-            self_correct: bool = False, rigid: bool = False, template_faces=None) -> torch.Tensor:
+            self_correct: bool = False, via_rest: bool = False, rigid: bool = False, template_faces=None,
+            rest: torch.Tensor | None = None) -> torch.Tensor:
     """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
 
     The model only reads the driving meshes through order-invariant pooled and attended
@@ -245,8 +269,9 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
         template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
         mirror: average with the mirror images' answer, as `transfer` does.
         self_correct: take off part of the self-transfer's error, as `transfer` does.
+        via_rest, rest: bring a posed template to rest first, as `transfer` does.
         rigid, template_faces: refine towards the template's own surface, as `transfer` does
-            (`target_faces`).
+            (`target_faces`; `via_rest` needs them too).
 
     Returns:
         FloatTensor of shape (T, N2, 3), metres.
@@ -254,4 +279,4 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
     noisy = check_points(noisy, "noisy", dims=(3,))
     template = check_points(template, "template")
     return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror, self_correct=self_correct,
-                    rigid=rigid, target_faces=template_faces)
+                    via_rest=via_rest, rigid=rigid, target_faces=template_faces, rest=rest)

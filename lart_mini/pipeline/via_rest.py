@@ -1,0 +1,120 @@
+"""Transfer through the target at rest: the model first unposes a posed target, then drives that.
+
+The model's answer onto a target at rest errs about half as much as onto a target in a pose
+of its own (lart_small's release evaluation: 5.02 against 10.61 x 1e-4 on the seen split):
+onto a posed target it must undo the target's pose as well as apply the driving one. So the
+model is first asked for the target at rest: the driving "sequence" is the domain's template
+body at rest (any body at rest will do; the model transfers pose, not identity), and its
+answer, refined as rigidly as possible onto the target's own patches
+(`lart_mini.pipeline.rigid`: the raw answer's crumpled skin is a target the model never saw
+in training), stands in for the target. The driving sequence is then transferred onto both,
+the target as it is and its estimate at rest, and the two answers are blended: the estimate
+at rest gets a share of up to `SHARE`. Both answers are in the target's vertex order, so the
+blend is per vertex.
+
+A target that is already at rest gains nothing from this (its estimate at rest is itself,
+slightly off), and on the seen split it loses a little. So the share rises with how far the
+model moved the target to bring it to rest, relative to the target's size (`distance`): 0
+below `RAMP[0]`, `SHARE` above `RAMP[1]`, linear between. On the seen split's targets at
+rest the estimate moved them by under 0.0007 of their size (mean squared distance over mean
+squared radius), posed ones by 0.02 on average.
+
+It needs the target's faces (for the refinement). Chosen on the human's seen split, on
+samples that are not the release evaluation's (benchmarks/via_rest.md).
+
+Dimensions: B batch, T frames, N0 rest body vertices, N1 driving vertices, N2 target vertices.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import torch
+
+from lart_mini.network.losses import centre
+
+#: The estimate at rest's share of the answer for a clearly posed target (seen split; benchmarks/via_rest.md).
+SHARE = 0.8
+#: Relative distances (`distance`) between which the share rises from 0 to SHARE.
+RAMP = (0.001, 0.004)
+
+
+@lru_cache(maxsize=None)
+def _rest_body(domain: str) -> np.ndarray:
+    from data_gen.dataset import centre as centre_np
+    from data_gen.domains import domain as domain_named
+
+    dom = domain_named(domain)
+    mean_shape = dom.shape(**{name: mean for name, (mean, _) in dom.distribution.items()})
+    return centre_np(dom.shaped_rest(dom.template("small"), mean_shape)[0]).astype(np.float32)
+
+
+def rest_body(domain: str = "human") -> torch.Tensor:
+    """The domain's template at rest in its mean shape, centred: FloatTensor (N0, 3), metres."""
+    return torch.from_numpy(_rest_body(domain).copy())
+
+
+def distance(moved: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """How far `moved` is from `target`, relative to the target's size: (B,), dimensionless.
+
+    The mean squared vertex distance after centring both on their bounding-box centres (PMD),
+    over the target's mean squared distance from its centre.
+
+    Args:
+        moved, target: FloatTensors of shape (B, N2, 3), in one vertex order, any unit.
+    """
+    target = centre(target)
+    return (centre(moved) - target).square().sum(-1).mean(-1) / target.square().sum(-1).mean(-1)
+
+
+def share(d: torch.Tensor, top: float = SHARE, ramp: tuple[float, float] = RAMP) -> torch.Tensor:
+    """The estimate at rest's share for relative distances d (B,): 0 below ramp[0], `top` above ramp[1]."""
+    lo, hi = ramp
+    return top * ((d - lo) / (hi - lo)).clamp(0.0, 1.0)
+
+
+def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int) -> torch.Tensor:
+    """The target brought to rest by the model, refined onto its own patches.
+
+    Args:
+        run: (driving (B, T, N0, 3), target (B, N2, 3)) -> (B, T, N2, 3), a transfer.
+        target: FloatTensor of shape (B, N2, 3), metres.
+        refiners: one `RigidRefiner` of each target (its faces), B of them.
+        rest: FloatTensor of shape (N0, 3), a body at rest, metres.
+        frames: T of the driving sequence (the rest body, `frames` times).
+
+    Returns:
+        FloatTensor of shape (B, N2, 3), metres, in the target's vertex order.
+    """
+    still = rest.to(target)[None, None].expand(target.shape[0], frames, -1, -1).contiguous()
+    raw = run(still, target).mean(dim=1)  # (B, N2, 3): the frames are the same pose
+    return torch.stack([refine(r[None])[0] for refine, r in zip(refiners, raw)])
+
+
+def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: torch.Tensor, unpose=None,
+             top: float = SHARE, ramp: tuple[float, float] = RAMP, frames: int | None = None) -> torch.Tensor:
+    """`run(driving, target)` blended with `run(driving, at_rest(unpose, ...))` by `share`.
+
+    Args:
+        run: (driving (B, T, N1, 3), target (B, N2, 3)) -> (B, T, N2, 3), a transfer.
+        driving: FloatTensor of shape (B, T, N1, 3), metres.
+        target: FloatTensor of shape (B, N2, 3), metres.
+        refiners, rest: see `at_rest`.
+        unpose: the transfer that brings the target to rest (default `run`). `transfer`
+            passes the self-corrected one (`lart_mini.pipeline.self_correct`): on the seen
+            split its estimates at rest lead to less error (4.72 against 4.96 x 1e-4, plain
+            answers; benchmarks/via_rest.md) for one more window per target.
+        top, ramp: see `share` (top 0: `run` unchanged).
+        frames: T of the unposing's driving sequence (the window `run` feeds its model; default T).
+
+    Returns:
+        FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
+    """
+    direct = run(driving, target)
+    if top == 0:
+        return direct
+    estimate = at_rest(unpose or run, target, refiners, rest, frames or driving.shape[1])
+    s = share(distance(estimate, target), top, ramp)  # (B,)
+    if not bool((s > 0).any()):  # every target is at rest already: nothing to blend
+        return direct
+    return direct + s[:, None, None, None] * (run(driving, estimate) - direct)

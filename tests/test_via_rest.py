@@ -1,0 +1,136 @@
+"""Transfer through the target at rest (lart_mini.pipeline.via_rest): the share follows how far
+the model moved the target, a target the model leaves where it is gets the plain answer,
+`transfer`, `evaluate` and the CLI compute the same blend, and on posed targets the shipped
+model errs less this way.
+
+In float64 where two paths are compared, so that float rounding cannot hide a difference.
+"""
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from helpers import tiny_float64_inputs, tiny_wrapped_model
+from data_gen.dataset import TripletConfig, TripletDataset
+from lart_mini import load_pretrained, transfer
+from lart_mini.cli import main as cli
+from lart_mini.meshes.validate import InputError
+from lart_mini.network.losses import centre, pmd
+from lart_mini.pipeline.evaluation import evaluate
+from lart_mini.pipeline.rigid import RigidRefiner
+from lart_mini.pipeline.self_correct import SelfCorrected
+from lart_mini.pipeline.via_rest import RAMP, SHARE, at_rest, distance, rest_body, share, via_rest
+
+
+def _capsule(subdivisions=1):
+    """(vertices (N, 3) float64, faces (F, 3)): an ellipsoid 0.5 x 1.7 x 0.3 m."""
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
+    return np.asarray(sphere.vertices) * [0.25, 0.85, 0.15], np.asarray(sphere.faces)
+
+
+def test_the_share_rises_from_zero_to_its_top_between_the_ramp_ends():
+    lo, hi = RAMP
+    d = torch.tensor([0.0, lo, (lo + hi) / 2, hi, 10 * hi])
+    assert torch.allclose(share(d), torch.tensor([0.0, 0.0, SHARE / 2, SHARE, SHARE]))
+    assert bool((share(torch.linspace(0, 2 * hi, 50)).diff() >= 0).all())
+    assert float(share(d, top=0.0).abs().max()) == 0.0
+
+
+def test_distance_is_relative_and_follows_vertex_order():
+    g = torch.Generator().manual_seed(0)
+    target = torch.randn(2, 40, 3, generator=g, dtype=torch.float64)
+    moved = target + 0.1 * torch.randn(2, 40, 3, generator=g, dtype=torch.float64)
+    d = distance(moved, target)
+    assert d.shape == (2,) and bool((d > 0).all())
+    assert torch.allclose(distance(target + 3.0, target), torch.zeros(2, dtype=torch.float64), atol=1e-12)
+    assert torch.allclose(distance(7.0 * moved, 7.0 * target), d)  # dimensionless: any unit
+    perm = torch.randperm(40, generator=g)
+    assert torch.allclose(distance(moved[:, perm], target[:, perm]), d)
+
+
+def test_a_target_the_model_leaves_at_rest_gets_the_plain_answer():
+    v, f = _capsule()
+    target = torch.from_numpy(v)[None]
+    refiners = [RigidRefiner(target[0], f)]
+    calls = []
+
+    def run(driving, tg):  # answers every driving sequence with the target itself, shifted
+        calls.append(tg)
+        return tg[:, None].expand(-1, driving.shape[1], -1, -1) + 0.01 * driving.mean()
+
+    driving = 0.2 * torch.randn(1, 3, 30, 3, dtype=torch.float64)
+    out = via_rest(run, driving, target, refiners, rest_body().double())
+    assert torch.equal(out, run(driving, target))
+    assert len(calls) == 3  # the answer, the unposing, and the answer again above: no second transfer
+    assert torch.equal(via_rest(run, driving, target, refiners, rest_body().double(), top=0.0), run(driving, target))
+
+
+def test_a_posed_target_gets_the_blend_of_the_two_answers():
+    v, f = _capsule()
+    target = torch.from_numpy(v)[None]
+    refiners = [RigidRefiner(target[0], f)]
+    bend = torch.from_numpy(v * [1.0, 1.0, 1.0] + [[0.0, 0.0, 0.3]] * (v[:, 1:2] > 0.3))[None]  # the top half moved
+
+    def run(driving, tg):  # brings anything to `bend` when driven by the rest body, else moves it by 1 cm
+        if driving.shape[2] == len(rest_body()):
+            return bend[:, None].expand(-1, driving.shape[1], -1, -1)
+        return tg[:, None].expand(-1, driving.shape[1], -1, -1) + 0.01
+
+    driving = torch.zeros(1, 3, 30, 3, dtype=torch.float64)
+    estimate = at_rest(run, target, refiners, rest_body().double(), 3)
+    assert torch.allclose(estimate, refiners[0](bend))
+    s = share(distance(estimate, target))
+    assert float(s) == pytest.approx(SHARE)  # a clearly moved target: the full share
+    out = via_rest(run, driving, target, refiners, rest_body().double())
+    direct = run(driving, target)
+    assert torch.allclose(out, direct + s * (run(driving, estimate) - direct))
+
+
+def test_transfer_via_rest_is_the_blend_of_the_self_corrected_unposing_and_needs_the_faces():
+    model = tiny_wrapped_model()
+    driving, _ = tiny_float64_inputs()
+    v, f = _capsule()
+    target = torch.from_numpy(v)[None].expand(2, -1, -1).contiguous()
+    with pytest.raises(InputError, match="target_faces"):
+        transfer(model, driving, target, via_rest=True)
+    with pytest.raises(InputError, match="rest"):
+        transfer(model, driving, target, via_rest=True, target_faces=f, rest=torch.zeros(5, 2))
+    out = transfer(model, driving, target, via_rest=True, target_faces=f)
+    centred, d = centre(target), centre(driving)
+    refiners = [RigidRefiner(t, f) for t in centred]
+    with torch.no_grad():
+        expected = via_rest(model, d, centred, refiners, centre(rest_body().double()), unpose=SelfCorrected(model))
+    assert float((out - expected).abs().max()) < 1e-6  # two runs of transfer agree to ~1e-8 m
+    # the untrained model moves the capsule far from itself: the blend differs from the plain answer
+    assert float((out - transfer(model, driving, target)).abs().max()) > 1e-4
+
+
+def test_evaluate_and_the_cli_take_via_rest(tmp_path):
+    model = tiny_wrapped_model().float()
+    plain = evaluate(model, "seen", samples=2, batch_size=2)
+    blended = evaluate(model, "seen", samples=2, batch_size=2, via_rest=True)
+    assert blended["no_motion_pmd"] == plain["no_motion_pmd"]
+    assert blended["pmd"] != plain["pmd"]
+    v, f = _capsule(2)
+    mesh = tmp_path / "body.obj"
+    trimesh.Trimesh(v, f, process=False).export(mesh)
+    out = tmp_path / "out"
+    assert cli(["transfer", "--motion", "walk", "--frames", "3", "--target", str(mesh), "--out", str(out),
+                "--via-rest"]) == 0
+    frames = sorted(out.glob("frame_*.obj"))
+    assert len(frames) == 3 and np.isfinite(trimesh.load(frames[0], process=False).vertices).all()
+
+
+@torch.no_grad()
+def test_the_shipped_model_errs_less_on_posed_targets_via_rest():
+    # seed 2: neither the choice's samples (seed 1) nor the release evaluation's (seed 0)
+    model = load_pretrained()
+    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=24, seed=2))
+    posed = [TripletDataset.tensors(t) for t in map(ds.triplet, range(24)) if not t.info["target_at_rest"]][:6]
+    assert len(posed) == 6
+    plain, blended = [], []
+    for t in posed:
+        plain.append(float(pmd(transfer(model, t["driving"], t["target"]), t["ground_truth"])))
+        blended.append(float(pmd(transfer(model, t["driving"], t["target"], via_rest=True,
+                                          target_faces=t["target_faces"]), t["ground_truth"])))
+    assert np.mean(blended) < 0.9 * np.mean(plain)
