@@ -15,12 +15,17 @@ blend is per vertex.
 A target that is already at rest gains nothing from this (its estimate at rest is itself,
 slightly off), and on the seen split it loses a little. So the share rises with how far the
 model moved the target to bring it to rest, relative to the target's size (`distance`): 0
-below `RAMP[0]`, `SHARE` above `RAMP[1]`, linear between. On the seen split's targets at
-rest the estimate moved them by under 0.0007 of their size (mean squared distance over mean
-squared radius), posed ones by 0.02 on average.
+below `RAMP[0]`, `SHARE` above `RAMP[1]`, linear between. On 128 seen samples (seed 1, not
+the release's) the self-corrected model moved the targets at rest by at most 0.0008 of their
+size (mean squared distance over mean squared radius; 0.0012 at 6,890 vertices), the posed
+ones by 0.0027 to 0.28, 0.09 on average.
 
 It needs the target's faces (for the refinement). Chosen on the human's seen split, on
-samples that are not the release evaluation's (benchmarks/via_rest.md).
+samples that are not the release evaluation's (benchmarks/via_rest.md): a share of 0.8, with
+the target brought to rest by the self-corrected model, is within 0.3% of the best of the grid
+at 1,200 and at 6,890 target vertices (0.9 and 0.7 were the best there). Every answer
+rigidly refined, the plain model's then goes 5.87 -> 4.73 x 1e-4 on those 128 samples, the
+self-corrected one 5.67 -> 4.63; targets at rest are left as they were.
 
 Dimensions: B batch, T frames, N0 rest body vertices, N1 driving vertices, N2 target vertices.
 """
