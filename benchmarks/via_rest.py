@@ -24,7 +24,8 @@ The share is chosen on step 1's rows alone; the unseen split, the other domains 
 bodies are reported, never chosen on.
 
 Run: python benchmarks/via_rest.py [checkpoint ...]   (default lart_small, quadruped_small and
-hand_small). Writes benchmarks/via_rest.md.
+hand_small). Writes benchmarks/via_rest.md. `python benchmarks/via_rest.py --cost` times step 3
+alone and rewrites only that table of via_rest.md (the rest stays as its full run wrote it).
 """
 from __future__ import annotations
 
@@ -165,9 +166,7 @@ def main(names: list[str]) -> None:
                       f"| {p['pmd'] / p['no_motion_pmd']:.3f} -> {every[label]['pmd'] / every[label]['no_motion_pmd']:.3f} "
                       f"| {p['normal_error_deg']:.1f} -> {every[label]['normal_error_deg']:.1f} |"
                       for label, p, v in via]
-            posed = next(i for i in range(64) if not make_triplet(TripletConfig(split="seen", frames=COST_FRAMES), i)
-                         .info["target_at_rest"])
-            costs = cost_rows(model, COST_FRAMES, COST_ROUNDS, index=posed, via_rest=True)
+            costs = posed_cost_rows(model)
     text = [
         "# Via rest: each checkpoint's answer blended with its transfer onto the target brought to rest first",
         "",
@@ -218,12 +217,40 @@ def main(names: list[str]) -> None:
         text += ["", f"{human}: target bodies (seen split, 32 samples; plain from eval.json, the same samples):", "",
                  "| target body | plain | via rest | sc + rigid | sc + via rest + rigid | ratio to no motion "
                  "| normals (degrees) |", "|---|---|---|---|---|---|---|", *bodies,
-                 "", f"{human}: what it costs, `transfer` of {COST_FRAMES} SMPL-sized driving frames "
-                 f"(N1 = 6,890) onto a posed target, ms per output frame, medians of {COST_ROUNDS} rounds in turns:",
-                 "", "| N2 | plain | via rest | ratio |", "|---|---|---|---|", *costs]
+                 "", *cost_table(human, costs)]
     OUT.write_text("\n".join(text) + "\n")
     print("\n".join(text))
 
 
+def posed_cost_rows(model) -> list[str]:
+    """`cost_rows` of via_rest on the first seen sample whose target is posed (onto one at rest it costs the unposing only)."""
+    posed = next(i for i in range(64)
+                 if not make_triplet(TripletConfig(split="seen", frames=COST_FRAMES), i).info["target_at_rest"])
+    return cost_rows(model, COST_FRAMES, COST_ROUNDS, index=posed, via_rest=True)
+
+
+def cost_table(name: str, costs: list[str], note: str = "") -> list[str]:
+    return [f"{name}: what it costs, `transfer` of {COST_FRAMES} SMPL-sized driving frames "
+            f"(N1 = 6,890) onto a posed target, ms per output frame, medians of {COST_ROUNDS} rounds in turns{note}:",
+            "", "| N2 | plain | via rest | ratio |", "|---|---|---|---|", *costs]
+
+
+def cost_only(name: str = "lart_small") -> None:
+    """Step 3 alone: rewrite via_rest.md's cost table (from its heading to the end of the file)."""
+    torch.set_num_threads(2)
+    start = time.time()
+    model, _ = load_model(shipped(name))
+    costs = posed_cost_rows(model)
+    note = (f" (`python benchmarks/via_rest.py --cost`, rerun alone: torch {torch.__version__}, "
+            f"{torch.get_num_threads()} threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min)")
+    lines = OUT.read_text().splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith(f"{name}: what it costs"))
+    OUT.write_text("\n".join(lines[:head] + cost_table(name, costs, note)) + "\n")
+    print("\n".join(cost_table(name, costs, note)))
+
+
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["lart_small", "quadruped_small", "hand_small"])
+    if sys.argv[1:] == ["--cost"]:
+        cost_only()
+    else:
+        main(sys.argv[1:] or ["lart_small", "quadruped_small", "hand_small"])

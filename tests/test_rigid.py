@@ -96,6 +96,16 @@ def test_the_rounds_on_the_patch_rotations_are_the_alternating_minimisation():
         expected = _alternating(answer, v, f, 50.0, iterations, anchors)
         got = refine(torch.from_numpy(answer), v, f, weight=50.0, iterations=iterations, anchors=anchors).numpy()
         assert np.abs(got - expected).max() < 1e-9
+        # Two frames: each round solved directly, the rounds' map not made; then through the map.
+        refiner = RigidRefiner(v, f, 50.0, iterations, anchors)
+        assert np.abs(refiner(torch.from_numpy(answer)).numpy() - expected).max() < 1e-9
+        assert refiner._map is None
+        refiner._rounds_map()
+        assert np.abs(refiner(torch.from_numpy(answer)).numpy() - expected).max() < 1e-9
+    # Many frames make the map: 6 rounds x 8 frames solve for more columns than 40 patches' map.
+    many = RigidRefiner(v, f, 50.0, 6, 40)
+    many(torch.from_numpy(np.concatenate([answer] * 4)))
+    assert many._map is not None
 
 
 def test_patches_follow_the_surface_not_space():

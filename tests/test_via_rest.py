@@ -134,3 +134,18 @@ def test_the_shipped_model_errs_less_on_posed_targets_via_rest():
         blended.append(float(pmd(transfer(model, t["driving"], t["target"], via_rest=True,
                                           target_faces=t["target_faces"]), t["ground_truth"])))
     assert np.mean(blended) < 0.9 * np.mean(plain)
+
+
+def test_the_driving_frames_are_encoded_once_for_both_targets(monkeypatch):
+    model = tiny_wrapped_model()
+    driving, _ = tiny_float64_inputs()
+    v, f = _capsule()
+    target = torch.from_numpy(v)[None].expand(2, -1, -1).contiguous()
+    encoded = []
+    encode = model.encode_frames
+    monkeypatch.setattr(model, "encode_frames", lambda frames, *args: encoded.append(frames) or encode(frames, *args))
+    out = transfer(model, driving, target, via_rest=True, target_faces=f)
+    # the driving sequence, the rest body (the unposing) and the target driven by itself (its
+    # self-correction): the driving sequence is not encoded again for the estimate at rest
+    assert len(encoded) == 3
+    assert float((out - transfer(model, driving, target)).abs().max()) > 1e-4  # the blend did run

@@ -167,8 +167,15 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     driving, target = centre(driving.to(device, dtype) * d_scale), centre(target.to(device, dtype) * t_scale)
     model.check_inputs(driving[:, :window], target, 0)  # one window's worth (all T when T < window)
 
+    # Each driving sequence's frames encoded once, whatever the targets it drives: via_rest
+    # transfers the same sequence onto the target and onto its estimate at rest. Keyed by the
+    # tensor itself (kept alive here, so its id is not reused).
+    encoded: dict[int, tuple[torch.Tensor, EncodedFrames]] = {}
+
     def run(driving, target):
-        return _transfer_centred(model, driving, target, window, overlap, frames_per_pass, vertex_chunk)
+        if id(driving) not in encoded:
+            encoded[id(driving)] = (driving, _encode_frames(model, driving, frames_per_pass, vertex_chunk))
+        return _transfer_centred(model, encoded[id(driving)][1], target, window, overlap, frames_per_pass, vertex_chunk)
 
     def answer(driving, target):  # the mirror average, or the plain transfer
         return mirror_average(run, driving, target) if mirror else run(driving, target)
@@ -190,16 +197,20 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     return out[0] if single else out
 
 
-def _transfer_centred(model: LART, driving: torch.Tensor, target: torch.Tensor, window: int, overlap: int,
-                      frames_per_pass: int, vertex_chunk: int) -> torch.Tensor:
-    """`transfer` of checked, centred inputs (B, T, N1, 3) and (B, N2, 3), in metres: (B, T, N2, 3)."""
-    B, T = driving.shape[:2]
-    device, dtype = driving.device, driving.dtype
-    length = min(window, T)  # every window has this length (the last is flush with the end)
-    # Each frame's own work, in chunks so memory stays that of a chunk.
+def _encode_frames(model: LART, driving: torch.Tensor, frames_per_pass: int, vertex_chunk: int) -> EncodedFrames:
+    """Each frame's own work for checked, centred driving frames (B, T, N1, 3), in chunks so memory stays that of a chunk."""
     per_call = max(frames_per_pass, ENCODE_FRAMES)
-    frames = EncodedFrames.cat([model.encode_frames(driving[:, s:s + per_call], vertex_chunk)
-                                for s in range(0, T, per_call)])
+    return EncodedFrames.cat([model.encode_frames(driving[:, s:s + per_call], vertex_chunk)
+                              for s in range(0, driving.shape[1], per_call)])
+
+
+def _transfer_centred(model: LART, frames: EncodedFrames, target: torch.Tensor, window: int, overlap: int,
+                      frames_per_pass: int, vertex_chunk: int) -> torch.Tensor:
+    """`transfer` of encoded driving frames (`_encode_frames`) onto a checked, centred target (B, N2, 3),
+    metres: (B, T, N2, 3)."""
+    B, T = frames.pooled.shape[:2]
+    device, dtype = target.device, target.dtype
+    length = min(window, T)  # every window has this length (the last is flush with the end)
     prepared = model.prepare_target(target, chunk=vertex_chunk)
     # The temporal mixing, window by window, blended into one code per frame: (B, T, C).
     codes = torch.zeros(B, T, model.config.channels, device=device, dtype=dtype)

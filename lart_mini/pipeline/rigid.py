@@ -20,9 +20,11 @@ below which the target's own shape wins over the answer.
 
 The minimum is found by alternating the best rotations for X (Kabsch: one 3 x 3 SVD per
 patch) and the best X for those rotations (one sparse linear solve). Both steps are linear
-between the rotations and the next rotations' covariances, so that map is one dense
-(3 M, 3 M) matrix made once per target (`RigidRefiner`), and `ITERATIONS` rounds cost a
-matrix product and M SVDs a frame; the positions are solved for at the end.
+between the rotations and the next rotations' covariances, so for a long sequence that map is
+one dense (3 M, 3 M) matrix made once per target (`RigidRefiner`), and `ITERATIONS` rounds cost
+a matrix product and M SVDs a frame; a few frames (`ITERATIONS` x T <= M) solve each round
+directly instead, which costs fewer solves than making the map. The positions are solved for
+at the end.
 
 It needs the target's faces. Chosen on the human's seen split (benchmarks/rigid.md).
 
@@ -164,10 +166,19 @@ class RigidRefiner:
         self._factor = sparse_linalg.splu(sparse.csc_matrix(laplacian + sparse.diags(self._pull)),
                                           permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                           options={"SymmetricMode": True})
-        # The rounds' linear part: rotations' columns (3 M, 3) -> covariances' rows (3 M, 3).
-        self._map = np.concatenate([self._covariance @ self._solve(self._turned[:, s:s + 64].toarray())
-                                    for s in range(0, 3 * m, 64)], axis=1)  # (3 M, 3 M), 64 columns at a time
+        self._map = None  # made when first needed (`_rounds_map`)
         self.patches = m
+
+    def _rounds_map(self) -> np.ndarray:
+        """The rounds' linear part: rotations' columns (3 M, 3) -> covariances' rows (3 M, 3): (3 M, 3 M).
+
+        Made once, from 3 M solves: worth it when a call's rounds would solve for more columns
+        than that (`__call__`), as for a long sequence; a few frames solve directly instead.
+        """
+        if self._map is None:
+            self._map = np.concatenate([self._covariance @ self._solve(self._turned[:, s:s + 64].toarray())
+                                        for s in range(0, 3 * self.patches, 64)], axis=1)  # 64 columns at a time
+        return self._map
 
     def _solve(self, rhs: np.ndarray) -> np.ndarray:
         """(L + diag(pull))^-1 rhs for rhs (N, K), `_COLUMNS` columns a call."""
@@ -195,12 +206,15 @@ class RigidRefiner:
         pulled = self._solve(self._pull[:, None] * columns)  # (N, T * 3): L^-1 of the pull's share
         offset = self._covariance @ pulled  # (3 M, T * 3): the covariances' part that no rotation changes
         cov = self._covariance @ columns  # the first round's rotations are those of the answer itself
+        # The rounds solve for 3 T columns each, the map is made from 3 M: the cheaper way (the same maths).
+        rounds_map = self._rounds_map() if self._map is not None or self.iterations * T > m else None
         for round_ in range(self.iterations + 1):  # the last round's rotations give the positions
             # rows (a, c) and columns (t, b) -> S[t, c, a, b]
             r = nearest_rotations(cov.reshape(3, m, T, 3).transpose(2, 1, 0, 3))  # (T, M, 3, 3)
             stacked = r.transpose(3, 1, 0, 2).reshape(3 * m, 3 * T)  # R[t, c, b, a] at row (a, c), column (t, b)
             if round_ < self.iterations:
-                cov = self._map @ stacked + offset
+                cov = (rounds_map @ stacked if rounds_map is not None
+                       else self._covariance @ self._solve(self._turned @ stacked)) + offset
         x = self._solve(self._turned @ stacked) + pulled  # (N, T * 3)
         out = x.reshape(n, T, 3).transpose(1, 0, 2)
         return torch.from_numpy(out[0] if p.ndim == 2 else out).to(answer.device, answer.dtype)
