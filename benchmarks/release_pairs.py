@@ -36,6 +36,19 @@ def body_pairs(model, name: str, **how) -> list[tuple[str, dict, dict]]:
     return pairs
 
 
+def mean(rows: list[dict], key) -> float:
+    """The mean of one key of per-sample rows."""
+    return float(np.mean([r[key] for r in rows]))
+
+
+def target_kind_cells(rows: list[dict], before, after) -> str:
+    """Table cells `| posed: before -> after | at rest: before -> after `, PMD x 1e-4, from rows'
+    "at_rest" flags (the targets posed and at rest, each a mean over its samples)."""
+    posed = [r for r in rows if not r["at_rest"]]
+    rest = [r for r in rows if r["at_rest"]]
+    return "".join(f"| {mean(kind, before) * 1e4:.2f} -> {mean(kind, after) * 1e4:.2f} " for kind in (posed, rest))
+
+
 def family_rows(label: str, rows: list[dict], keys: tuple[str, ...]) -> list[str]:
     """Table rows `| label: family | samples | ratio | ... |`, one per motion family, sorted.
 

@@ -38,7 +38,7 @@ from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.rigid import ANCHORS, ITERATIONS, WEIGHT, RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
-from release_pairs import body_pairs, cost_rows, family_rows  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows, mean, target_kind_cells  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 #: The choice grid, and its samples at 1,200 and 6,890 target vertices (seen split, seed 1).
@@ -108,21 +108,14 @@ def split_rows(model, split: str, domain: str) -> list[dict]:
     return rows
 
 
-def mean(rows, key) -> float:
-    return float(np.mean([r[key] for r in rows]))
-
-
 def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str]]:
     """(the summary row, the family rows) of one checkpoint and split."""
     plain, rigid = np.array([r["plain"] for r in rows]), np.array([r["rigid"] for r in rows])
     gain = (plain - rigid) * 1e4
     lo, hi = bootstrap_ci(gain)
-    posed = [r for r in rows if not r["at_rest"]]
-    rest = [r for r in rows if r["at_rest"]]
     summary = [f"| {name} {split} | {plain.mean() * 1e4:.2f} | {rigid.mean() * 1e4:.2f} "
                f"| {gain.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] | {(gain > 0).sum()} of {len(gain)} "
-               f"| {mean(posed, 'plain') * 1e4:.2f} -> {mean(posed, 'rigid') * 1e4:.2f} "
-               f"| {mean(rest, 'plain') * 1e4:.2f} -> {mean(rest, 'rigid') * 1e4:.2f} "
+               + target_kind_cells(rows, "plain", "rigid") +
                f"| {mean(rows, 'normals_plain'):.1f} -> {mean(rows, 'normals_rigid'):.1f} "
                f"| {mean(rows, 'edges_plain'):.3f} -> {mean(rows, 'edges_rigid'):.3f} "
                f"| {mean(rows, 'corrected') * 1e4:.2f} | {mean(rows, 'both') * 1e4:.2f} "

@@ -36,7 +36,7 @@ from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.mirror import MirrorAveraged
 from lart_mini.pipeline.self_correct import ALPHA, AnchorFrames, self_correct, self_error
-from release_pairs import body_pairs, cost_rows, family_rows  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows, mean, target_kind_cells  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 ALPHAS = (0.25, 0.4, 0.5, 0.6, 0.75, 1.0)
@@ -73,10 +73,6 @@ def split_rows(model, split: str, domain: str, with_mirror: bool) -> list[dict]:
     return rows
 
 
-def mean(rows, key) -> float:
-    return float(np.mean([r[key] for r in rows]))
-
-
 def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str], list[str]]:
     """(the alpha row, the summary row, the family rows) of one checkpoint and split."""
     plain, chosen = np.array([r["plain"] for r in rows]), np.array([r[ALPHA] for r in rows])
@@ -86,12 +82,9 @@ def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str
              + " | ".join(f"{mean(rows, a) * 1e4:.2f}" for a in ALPHAS) + f" | {mean(rows, 'unturned') * 1e4:.2f} |"]
     mirrored = (f" | {mean(rows, 'mirror') * 1e4:.2f} | {mean(rows, 'mirror_corrected') * 1e4:.2f}"
                 if "mirror" in rows[0] else " | - | -")
-    posed = [r for r in rows if not r["at_rest"]]
-    rest = [r for r in rows if r["at_rest"]]
     summary = [f"| {name} {split} | {plain.mean() * 1e4:.2f} | {chosen.mean() * 1e4:.2f} "
                f"| {gain.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] | {(gain > 0).sum()} of {len(gain)} "
-               f"| {mean(posed, 'plain') * 1e4:.2f} -> {mean(posed, ALPHA) * 1e4:.2f} "
-               f"| {mean(rest, 'plain') * 1e4:.2f} -> {mean(rest, ALPHA) * 1e4:.2f} "
+               + target_kind_cells(rows, "plain", ALPHA) +
                f"| {mean(rows, 'normals_plain'):.1f} -> {mean(rows, 'normals'):.1f} "
                f"| {mean(rows, 'edges_plain'):.3f} -> {mean(rows, 'edges'):.3f}{mirrored} |"]
     families = family_rows(f"{name} {split}", rows, ("plain", ALPHA))

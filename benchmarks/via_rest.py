@@ -45,7 +45,7 @@ from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
 from lart_mini.pipeline.via_rest import RAMP, SHARE, at_rest, distance, rest_body, share, via_rest
-from release_pairs import body_pairs, cost_rows, family_rows  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows, mean, target_kind_cells  # benchmarks/release_pairs.py, beside this script
 
 SAMPLES = 128
 TOPS = (0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
@@ -114,10 +114,6 @@ def split_rows(model, split: str, domain: str) -> list[dict]:
     return rows
 
 
-def mean(rows, key) -> float:
-    return float(np.mean([r[key] for r in rows]))
-
-
 def gain(rows, before: str, after: str) -> str:
     """`mean [lo, hi], k of n`: the per-sample gain before - after (x 1e-4) and where it is positive."""
     g = (np.array([r[before] for r in rows]) - np.array([r[after] for r in rows])) * 1e4
@@ -127,12 +123,9 @@ def gain(rows, before: str, after: str) -> str:
 
 def tables(name: str, split: str, rows: list[dict]) -> tuple[list[str], list[str]]:
     """(the summary row, the family rows) of one checkpoint and split."""
-    posed = [r for r in rows if not r["at_rest"]]
-    rest = [r for r in rows if r["at_rest"]]
     summary = [f"| {name} {split} | {mean(rows, 'plain') * 1e4:.2f} | {mean(rows, 'via') * 1e4:.2f} "
                f"| {gain(rows, 'plain', 'via')} "
-               f"| {mean(posed, 'plain') * 1e4:.2f} -> {mean(posed, 'via') * 1e4:.2f} "
-               f"| {mean(rest, 'plain') * 1e4:.2f} -> {mean(rest, 'via') * 1e4:.2f} "
+               + target_kind_cells(rows, "plain", "via") +
                f"| {mean(rows, 'corrected_via') * 1e4:.2f} | {mean(rows, 'corrected_rigid') * 1e4:.2f} "
                f"| {mean(rows, 'all') * 1e4:.2f} | {gain(rows, 'corrected_rigid', 'all')} "
                f"| {mean(rows, 'normals_plain'):.1f} / {mean(rows, 'normals_corrected_rigid'):.1f} "
