@@ -149,3 +149,15 @@ def test_the_driving_frames_are_encoded_once_for_both_targets(monkeypatch):
     # self-correction): the driving sequence is not encoded again for the estimate at rest
     assert len(encoded) == 3
     assert float((out - transfer(model, driving, target)).abs().max()) > 1e-4  # the blend did run
+
+
+def test_evaluate_through_transfer_windows_scores_the_same_answer():
+    # window=3 on 3-frame samples goes through `transfer` (its own refiner, built once); the
+    # default path calls the model on the whole batch: the same answer up to float rounding
+    model = tiny_wrapped_model().float()
+    how = {"samples": 2, "batch_size": 2, "self_correct": True, "via_rest": True, "rigid": True}
+    whole = evaluate(model, "seen", **how)
+    windowed = evaluate(model, "seen", window=3, **how)
+    assert windowed["pmd"] == pytest.approx(whole["pmd"], rel=1e-4)
+    assert windowed["normal_error_deg"] == pytest.approx(whole["normal_error_deg"], rel=1e-3)
+    assert whole["pmd"] != evaluate(model, "seen", samples=2, batch_size=2, window=3)["pmd"]

@@ -106,17 +106,17 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         gt = torch.stack([it["ground_truth"] for it in items]).to(device)
         pred = None
         if model is not None:
-            # faces differ per sample (re-indexed to each sample's shuffled vertex order)
-            refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
             if window is None:
+                # faces differ per sample (re-indexed to each sample's shuffled vertex order)
+                refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
                 pred = run(driving, target, refiners)
-            else:  # one sample at a time: transfer takes one set of faces
+                if rigid:
+                    pred = torch.stack([refine(p) for refine, p in zip(refiners, pred)])
+            else:  # one sample at a time: transfer takes one set of faces, and builds its refiner once
                 pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
-                                             self_correct=self_correct, via_rest=via_rest,
+                                             self_correct=self_correct, via_rest=via_rest, rigid=rigid,
                                              target_faces=it["target_faces"], rest=rest_body(domain))
                                     for d, tg, it in zip(driving, target, items)])
-            if rigid:
-                pred = torch.stack([refine(p) for refine, p in zip(refiners, pred)])
         for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
                          "target": "target at rest" if trip.info["target_at_rest"] else "target posed",
