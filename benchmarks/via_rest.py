@@ -20,6 +20,10 @@ rest with a share rising to SHARE as the target is further from rest. This scrip
 3. times it: `transfer` of 30 SMPL-sized driving frames onto a posed target of 6,890 and
    28,000 vertices, plain and via rest, in turns (3 rounds, medians).
 
+Steps 1 and 2 keep the unposing of their time (one round, the unposer self-corrected at alpha
+0.4); the bodies go through `evaluate`, the package's setting now. The rounds and the
+unposer's alpha were chosen later (benchmarks/via_rest_rounds.py).
+
 The share is chosen on step 1's rows alone; the unseen split, the other domains and the
 bodies are reported, never chosen on.
 
@@ -70,7 +74,7 @@ def choice_rows(model, resolution: str, samples: int) -> tuple[list[str], list[s
         for a, x in direct.items():
             got.setdefault((a, "-", 0.0), []).append(float(pmd(refiners[0](x), gt)))
         for u, unposer in runs.items():
-            estimate = at_rest(unposer, tg, refiners, rest, 3)
+            estimate = at_rest(unposer, tg, refiners, rest, 3, rounds=1)
             dist = distance(estimate, tg)
             far.setdefault((u, trip.info["target_at_rest"]), []).append(float(dist))
             for a, run in runs.items():
@@ -101,8 +105,8 @@ def split_rows(model, split: str, domain: str) -> list[dict]:
         d, tg, gt, faces = t["driving"][None], t["target"][None], t["ground_truth"], t["target_faces"]
         refiners = [RigidRefiner(tg[0], faces)]
         answers = {"plain": model(d, tg)[0], "corrected": corrected(d, tg)[0],
-                   "via": via_rest(model, d, tg, refiners, rest, unpose=corrected)[0],
-                   "corrected_via": via_rest(corrected, d, tg, refiners, rest, unpose=corrected)[0]}
+                   "via": via_rest(model, d, tg, refiners, rest, unpose=corrected, rounds=1)[0],
+                   "corrected_via": via_rest(corrected, d, tg, refiners, rest, unpose=corrected, rounds=1)[0]}
         answers["corrected_rigid"] = refiners[0](answers["corrected"])
         answers["all"] = refiners[0](answers["corrected_via"])
         row = {"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],

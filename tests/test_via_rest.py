@@ -19,7 +19,7 @@ from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
-from lart_mini.pipeline.via_rest import RAMP, SHARE, at_rest, distance, rest_body, share, via_rest
+from lart_mini.pipeline.via_rest import RAMP, ROUNDS, SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body, share, via_rest
 
 
 def _capsule(subdivisions=1):
@@ -61,7 +61,8 @@ def test_a_target_the_model_leaves_at_rest_gets_the_plain_answer():
     driving = 0.2 * torch.randn(1, 3, 30, 3, dtype=torch.float64)
     out = via_rest(run, driving, target, refiners, rest_body().double())
     assert torch.equal(out, run(driving, target))
-    assert len(calls) == 3  # the answer, the unposing, and the answer again above: no second transfer
+    # the answer, the unposing's rounds, and the answer again above: no second transfer
+    assert len(calls) == 2 + ROUNDS
     assert torch.equal(via_rest(run, driving, target, refiners, rest_body().double(), top=0.0), run(driving, target))
 
 
@@ -86,6 +87,26 @@ def test_a_posed_target_gets_the_blend_of_the_two_answers():
     assert torch.allclose(out, direct + s * (run(driving, estimate) - direct))
 
 
+def test_each_round_brings_the_last_estimate_to_rest_refined_onto_the_target():
+    v, f = _capsule()
+    target = torch.from_numpy(v)[None]
+    refiners = [RigidRefiner(target[0], f)]
+
+    def run(driving, tg):  # moves any body's top half half-way to 0.3 m along z: each round moves it again
+        shift = torch.zeros_like(tg)
+        shift[..., 2] = 0.5 * (0.3 - tg[..., 2]) * (tg[..., 1] > 0.3)
+        return (tg + shift)[:, None].expand(-1, driving.shape[1], -1, -1)
+
+    rest = rest_body().double()
+    once = at_rest(run, target, refiners, rest, 3, rounds=1)
+    twice = at_rest(run, target, refiners, rest, 3, rounds=2)
+    assert torch.allclose(once, refiners[0](run(rest[None, None], target)[:, 0]))
+    assert torch.allclose(twice, refiners[0](run(rest[None, None], once)[:, 0]))
+    assert float(distance(twice, target)) > float(distance(once, target))  # the second round moved it further
+    with pytest.raises(ValueError, match="rounds"):
+        at_rest(run, target, refiners, rest, 3, rounds=0)
+
+
 def test_transfer_via_rest_is_the_blend_of_the_self_corrected_unposing_and_needs_the_faces():
     model = tiny_wrapped_model()
     driving, _ = tiny_float64_inputs()
@@ -99,7 +120,8 @@ def test_transfer_via_rest_is_the_blend_of_the_self_corrected_unposing_and_needs
     centred, d = centre(target), centre(driving)
     refiners = [RigidRefiner(t, f) for t in centred]
     with torch.no_grad():
-        expected = via_rest(model, d, centred, refiners, centre(rest_body().double()), unpose=SelfCorrected(model))
+        expected = via_rest(model, d, centred, refiners, centre(rest_body().double()),
+                            unpose=SelfCorrected(model, alpha=UNPOSE_ALPHA))
     assert float((out - expected).abs().max()) < 1e-6  # two runs of transfer agree to ~1e-8 m
     # the untrained model moves the capsule far from itself: the blend differs from the plain answer
     assert float((out - transfer(model, driving, target)).abs().max()) > 1e-4
@@ -145,9 +167,10 @@ def test_the_driving_frames_are_encoded_once_for_both_targets(monkeypatch):
     encode = model.encode_frames
     monkeypatch.setattr(model, "encode_frames", lambda frames, *args: encoded.append(frames) or encode(frames, *args))
     out = transfer(model, driving, target, via_rest=True, target_faces=f)
-    # the driving sequence, the rest body (the unposing) and the target driven by itself (its
-    # self-correction): the driving sequence is not encoded again for the estimate at rest
-    assert len(encoded) == 3
+    # the driving sequence, the rest body (once for every round of the unposing) and, in each
+    # round, the body being unposed driven by itself (its self-correction): the driving
+    # sequence is not encoded again for the estimate at rest
+    assert len(encoded) == 2 + ROUNDS
     assert float((out - transfer(model, driving, target)).abs().max()) > 1e-4  # the blend did run
 
 

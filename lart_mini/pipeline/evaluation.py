@@ -21,7 +21,7 @@ from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
 from .self_correct import SelfCorrected
-from .via_rest import rest_body, via_rest as blend_via_rest
+from .via_rest import UNPOSE_ALPHA, rest_body, via_rest as blend_via_rest
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -138,8 +138,8 @@ def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: b
     final = corrected if self_correct else plain
     if not via_rest:
         return lambda driving, target, refiners=None: final(driving, target)
-    rest = rest_body(domain)
-    return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=corrected)
+    rest, unposer = rest_body(domain), SelfCorrected(plain, alpha=UNPOSE_ALPHA)
+    return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=unposer)
 
 
 def _groups(rows: list[dict], key: str, with_model: bool) -> dict:

@@ -16,7 +16,7 @@ from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
-from .via_rest import rest_body, via_rest as blend_via_rest
+from .via_rest import UNPOSE_ALPHA, rest_body, via_rest as blend_via_rest
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -185,10 +185,13 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     def corrected(driving, target):
         return correct_by_self_transfer(answer, driving, target, frames=frames)
 
+    def unposer(driving, target):  # what brings the target to rest: self-corrected harder (via_rest.UNPOSE_ALPHA)
+        return correct_by_self_transfer(answer, driving, target, alpha=UNPOSE_ALPHA, frames=frames)
+
     # the target's own work (a factorisation, the rounds' map) once per target
     refiners = [RigidRefiner(t, target_faces) for t in target] if rigid or via_rest else None
     final = corrected if self_correct else answer
-    out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)), unpose=corrected,
+    out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)), unpose=unposer,
                           frames=frames)
            if via_rest else final(driving, target))
     if rigid:

@@ -42,6 +42,10 @@ from lart_mini.network.losses import centre
 SHARE = 0.8
 #: Relative distances (`distance`) between which the share rises from 0 to SHARE.
 RAMP = (0.001, 0.004)
+#: Times the target is brought to rest, each round from the last estimate (benchmarks/via_rest_rounds.md).
+ROUNDS = 1
+#: The self-correction alpha of the model that brings the target to rest (benchmarks/via_rest_rounds.md).
+UNPOSE_ALPHA = 0.4
 
 
 @lru_cache(maxsize=None)
@@ -78,8 +82,12 @@ def share(d: torch.Tensor, top: float = SHARE, ramp: tuple[float, float] = RAMP)
     return top * ((d - lo) / (hi - lo)).clamp(0.0, 1.0)
 
 
-def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int) -> torch.Tensor:
-    """The target brought to rest by the model, refined onto its own patches.
+def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int, rounds: int = ROUNDS) -> torch.Tensor:
+    """The target brought to rest by the model, refined onto its own patches, `rounds` times.
+
+    The model undoes only part of a pose it sees on a target, so each round after the first
+    brings the last estimate to rest again, from where it stands; every round's answer is
+    refined onto the target's own patches (it is a deformation of the target).
 
     Args:
         run: (driving (B, T, N0, 3), target (B, N2, 3)) -> (B, T, N2, 3), a transfer.
@@ -87,17 +95,26 @@ def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int
         refiners: one `RigidRefiner` of each target (its faces), B of them.
         rest: FloatTensor of shape (N0, 3), a body at rest, metres.
         frames: T of the driving sequence (the rest body, `frames` times).
+        rounds: how many times the target is brought to rest (at least 1).
 
     Returns:
         FloatTensor of shape (B, N2, 3), metres, in the target's vertex order.
     """
+    if rounds < 1:
+        raise ValueError(f"rounds must be at least 1, got {rounds}")
+    # one tensor for every round: a transfer that keeps each driving sequence's encodings
+    # encodes the rest body once
     still = rest.to(target)[None, None].expand(target.shape[0], frames, -1, -1).contiguous()
-    raw = run(still, target).mean(dim=1)  # (B, N2, 3): the frames are the same pose
-    return torch.stack([refine(r[None])[0] for refine, r in zip(refiners, raw)])
+    estimate = target
+    for _ in range(rounds):
+        raw = run(still, estimate).mean(dim=1)  # (B, N2, 3): the frames are the same pose
+        estimate = torch.stack([refine(r[None])[0] for refine, r in zip(refiners, raw)])
+    return estimate
 
 
 def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: torch.Tensor, unpose=None,
-             top: float = SHARE, ramp: tuple[float, float] = RAMP, frames: int | None = None) -> torch.Tensor:
+             top: float = SHARE, ramp: tuple[float, float] = RAMP, frames: int | None = None,
+             rounds: int = ROUNDS) -> torch.Tensor:
     """`run(driving, target)` blended with `run(driving, at_rest(unpose, ...))` by `share`.
 
     Args:
@@ -111,6 +128,7 @@ def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: t
             answers; benchmarks/via_rest.md) for one more window per target.
         top, ramp: see `share` (top 0: `run` unchanged).
         frames: T of the unposing's driving sequence (the window `run` feeds its model; default T).
+        rounds: see `at_rest`.
 
     Returns:
         FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
@@ -118,7 +136,7 @@ def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: t
     direct = run(driving, target)
     if top == 0:
         return direct
-    estimate = at_rest(unpose or run, target, refiners, rest, frames or driving.shape[1])
+    estimate = at_rest(unpose or run, target, refiners, rest, frames or driving.shape[1], rounds)
     s = share(distance(estimate, target), top, ramp)  # (B,)
     if not bool((s > 0).any()):  # every target is at rest already: nothing to blend
         return direct
