@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset
+from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import pmd
@@ -44,8 +44,9 @@ from lart_mini.pipeline.checkpoint import domain_of, load_model, shipped
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import AnchorFrames, self_error
+from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
-from release_pairs import family_rows, mean, target_kind_cells  # benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows, mean, target_kind_cells  # benchmarks/release_pairs.py, beside this script
 
 ROUNDS = (1, 2, 3, 4)
 UNPOSER_ALPHAS = (0.4, 1.0, 1.5)
@@ -54,6 +55,7 @@ TOPS = (0.8, 1.0)
 BEFORE = {"rounds": 1, "u": 0.4, "a": 0.4, "top": 0.8}  # the package's setting before this study
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
+COST_FRAMES, COST_ROUNDS = 30, 3
 OUT = Path(__file__).with_suffix(".md")
 CHOICE = Path(__file__).with_suffix(".json")
 
@@ -182,7 +184,10 @@ def release(names: list[str]) -> None:
     start = time.time()
     c = json.loads(CHOICE.read_text())
     chosen = (c["rounds"], c["u"], c["a"], c["top"])
-    summaries, families = [], []
+    # the bodies and the cost go through the package (evaluate, transfer): it must hold the choice
+    assert chosen == (package.ROUNDS, package.UNPOSE_ALPHA, package.ANSWER_ALPHA, package.SHARE), \
+        "set lart_mini/pipeline/via_rest.py's ROUNDS, UNPOSE_ALPHA, ANSWER_ALPHA and SHARE to the choice first"
+    summaries, families, bodies, costs = [], [], [], []
     for name in names:
         model, payload = load_model(shipped(name))
         domain = domain_of(payload)
@@ -198,6 +203,15 @@ def release(names: list[str]) -> None:
             if resolution == "small":
                 families += family_rows(label, rows, ("before", "chosen"))
             print(summaries[-1], flush=True)
+        if domain == "human":
+            for label, plain, now in body_pairs(model, name, self_correct=True, via_rest=True, rigid=True):
+                if label.startswith("seen, 6,890"):
+                    continue  # above, beside the setting before
+                bodies.append(f"| {label} | {plain['pmd'] * 1e4:.2f} | {now['pmd'] * 1e4:.2f} "
+                              f"| {now['pmd'] / now['no_motion_pmd']:.3f} | {now['normal_error_deg']:.1f} |")
+            posed = next(i for i in range(64)
+                         if not make_triplet(TripletConfig(split="seen", frames=COST_FRAMES), i).info["target_at_rest"])
+            costs = cost_rows(model, COST_FRAMES, COST_ROUNDS, index=posed, via_rest=True)
     text = ["",
             f"`python benchmarks/via_rest_rounds.py --release {' '.join(names)}`; torch {torch.__version__}, "
             f"{torch.get_num_threads()} threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min.",
@@ -214,6 +228,16 @@ def release(names: list[str]) -> None:
             "Each family's PMD over its no-motion PMD, before and chosen:",
             "",
             "| checkpoint, split: family | samples | before | chosen |", "|---|---|---|---|", *families]
+    if bodies:
+        text += ["", f"Target bodies that are not the template's own (seen split, {SMPL_SAMPLES} samples; plain from "
+                 "eval.json), through `evaluate(self_correct=True, via_rest=True, rigid=True)`, the package's setting "
+                 "now (the setting before: benchmarks/via_rest.md's last body column):", "",
+                 "| target body | plain | chosen | ratio to no motion | normals (degrees) |", "|---|---|---|---|---|",
+                 *bodies]
+    if costs:
+        text += ["", f"What via rest costs now, `transfer` of {COST_FRAMES} SMPL-sized driving frames (N1 = 6,890) "
+                 f"onto a posed target, ms per output frame, medians of {COST_ROUNDS} rounds in turns:", "",
+                 "| N2 | plain | via rest | ratio |", "|---|---|---|---|", *costs]
     with OUT.open("a") as f:
         f.write("\n".join(text) + "\n")
     print("\n".join(text))

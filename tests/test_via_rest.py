@@ -19,7 +19,7 @@ from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
-from lart_mini.pipeline.via_rest import RAMP, ROUNDS, SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body, share, via_rest
+from lart_mini.pipeline.via_rest import ANSWER_ALPHA, RAMP, ROUNDS, SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body, share, via_rest
 
 
 def _capsule(subdivisions=1):
@@ -123,6 +123,12 @@ def test_transfer_via_rest_is_the_blend_of_the_self_corrected_unposing_and_needs
         expected = via_rest(model, d, centred, refiners, centre(rest_body().double()),
                             unpose=SelfCorrected(model, alpha=UNPOSE_ALPHA))
     assert float((out - expected).abs().max()) < 1e-6  # two runs of transfer agree to ~1e-8 m
+    # self-corrected as well: the answers take ANSWER_ALPHA off, the unposer UNPOSE_ALPHA
+    both = transfer(model, driving, target, self_correct=True, via_rest=True, target_faces=f)
+    with torch.no_grad():
+        expected = via_rest(SelfCorrected(model, alpha=ANSWER_ALPHA), d, centred, refiners,
+                            centre(rest_body().double()), unpose=SelfCorrected(model, alpha=UNPOSE_ALPHA))
+    assert float((both - expected).abs().max()) < 1e-6
     # the untrained model moves the capsule far from itself: the blend differs from the plain answer
     assert float((out - transfer(model, driving, target)).abs().max()) > 1e-4
 

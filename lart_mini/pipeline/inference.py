@@ -15,8 +15,8 @@ from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
 from .rigid import RigidRefiner
-from .self_correct import self_correct as correct_by_self_transfer
-from .via_rest import UNPOSE_ALPHA, rest_body, via_rest as blend_via_rest
+from .self_correct import ALPHA, self_correct as correct_by_self_transfer
+from .via_rest import ANSWER_ALPHA, UNPOSE_ALPHA, rest_body, via_rest as blend_via_rest
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -114,13 +114,15 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         mirror: also transfer the mirror images (x -> -x) and average the two answers
             (`lart_mini.pipeline.mirror`): less error for twice the time, for left-right
             symmetric bodies facing +Z with Y up (the human, the quadruped).
-        self_correct: also transfer the target onto itself and take part (`ALPHA`) of that
-            answer's error off every frame (`lart_mini.pipeline.self_correct`): less error
-            for one more window per target. With `mirror`, the self-transfer is mirror-averaged too.
-        via_rest: for a posed target, first bring it to rest with the model (self-corrected,
-            and refined onto its own patches), transfer onto that as well and blend the two
-            answers (`lart_mini.pipeline.via_rest`): less error onto posed targets, for about
-            twice the time; a target at rest is left to the plain path. Needs `target_faces`.
+        self_correct: also transfer the target onto itself and take part (`ALPHA`; with
+            `via_rest`, `via_rest.ANSWER_ALPHA`) of that answer's error off every frame
+            (`lart_mini.pipeline.self_correct`): less error for one more window per target.
+            With `mirror`, the self-transfer is mirror-averaged too.
+        via_rest: for a posed target, first bring it to rest with the model (self-corrected
+            at `via_rest.UNPOSE_ALPHA`, refined onto its own patches, `via_rest.ROUNDS` times),
+            transfer onto that as well and blend the two answers (`lart_mini.pipeline.via_rest`):
+            less error onto posed targets, for about twice the time; a target at rest is left
+            to the plain path. Needs `target_faces`.
         rigid: refine every output frame towards a surface made of the target's own patches,
             turned (`lart_mini.pipeline.rigid`, as rigid as possible): a smoother skin and
             less error, after the options above. Needs `target_faces`.
@@ -182,8 +184,9 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
 
     frames = min(window, driving.shape[1])  # the self-transfer's and the unposing's window
 
-    def corrected(driving, target):
-        return correct_by_self_transfer(answer, driving, target, frames=frames)
+    def corrected(driving, target):  # blended via rest, the answers take a smaller share off
+        return correct_by_self_transfer(answer, driving, target, alpha=ANSWER_ALPHA if via_rest else ALPHA,
+                                        frames=frames)
 
     def unposer(driving, target):  # what brings the target to rest: self-corrected harder (via_rest.UNPOSE_ALPHA)
         return correct_by_self_transfer(answer, driving, target, alpha=UNPOSE_ALPHA, frames=frames)

@@ -22,10 +22,20 @@ ones by 0.0027 to 0.28, 0.09 on average.
 
 It needs the target's faces (for the refinement). Chosen on the human's seen split, on
 samples that are not the release evaluation's (benchmarks/via_rest.md): a share of 0.8, with
-the target brought to rest by the self-corrected model, is within 0.3% of the best of the grid
-at 1,200 and at 6,890 target vertices (0.9 and 0.7 were the best there). Every answer
-rigidly refined, the plain model's then goes 5.87 -> 4.73 x 1e-4 on those 128 samples, the
+the target brought to rest by the self-corrected model (one round, alpha 0.4), is within 0.3%
+of the best of the grid at 1,200 and at 6,890 target vertices (0.9 and 0.7 were the best
+there). Every answer rigidly refined, the plain model's then goes 5.87 -> 4.73 x 1e-4 on those 128 samples, the
 self-corrected one 5.67 -> 4.63; targets at rest are left as they were.
+
+In one go the model undoes only part of a pose it sees on a target, so the target is brought
+to rest `ROUNDS` times, each round from the last estimate (every round's answer refined onto
+the target's own patches), by the model self-corrected at `UNPOSE_ALPHA` (all of its
+self-transfer error taken off), and self-corrected answers take `ANSWER_ALPHA` off when they
+are blended. Chosen by a stated rule on the same seen samples (seed 1;
+benchmarks/via_rest_rounds.md), of rounds 1-4, unposer alphas 0.4-1.5, answer alphas 0-0.4 and
+shares 0.8 and 1: 4 rounds, alphas 1 and 0.25, share 0.8. Every answer rigidly refined, that is
+4.63 -> 4.18 x 1e-4 at 1,200 target vertices and 4.63 -> 4.33 at 6,890 against the setting
+above (one round, alpha 0.4); 3 rounds give 4.21 and 4.34.
 
 Dimensions: B batch, T frames, N0 rest body vertices, N1 driving vertices, N2 target vertices.
 """
@@ -43,9 +53,12 @@ SHARE = 0.8
 #: Relative distances (`distance`) between which the share rises from 0 to SHARE.
 RAMP = (0.001, 0.004)
 #: Times the target is brought to rest, each round from the last estimate (benchmarks/via_rest_rounds.md).
-ROUNDS = 1
+ROUNDS = 4
 #: The self-correction alpha of the model that brings the target to rest (benchmarks/via_rest_rounds.md).
-UNPOSE_ALPHA = 0.4
+UNPOSE_ALPHA = 1.0
+#: The self-correction alpha of the answers when they are blended via rest (`transfer(self_correct=True,
+#: via_rest=True)`; without via rest, self_correct.ALPHA).
+ANSWER_ALPHA = 0.25
 
 
 @lru_cache(maxsize=None)
@@ -123,9 +136,9 @@ def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: t
         target: FloatTensor of shape (B, N2, 3), metres.
         refiners, rest: see `at_rest`.
         unpose: the transfer that brings the target to rest (default `run`). `transfer`
-            passes the self-corrected one (`lart_mini.pipeline.self_correct`): on the seen
-            split its estimates at rest lead to less error (4.72 against 4.96 x 1e-4, plain
-            answers; benchmarks/via_rest.md) for one more window per target.
+            passes the model self-corrected at `UNPOSE_ALPHA` (`lart_mini.pipeline.self_correct`):
+            on the seen split its estimates at rest lead to less error (benchmarks/via_rest.md,
+            benchmarks/via_rest_rounds.md) for one more window per round.
         top, ramp: see `share` (top 0: `run` unchanged).
         frames: T of the unposing's driving sequence (the window `run` feeds its model; default T).
         rounds: see `at_rest`.
