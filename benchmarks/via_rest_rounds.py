@@ -46,7 +46,8 @@ from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import AnchorFrames, self_error
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
-from release_pairs import body_pairs, cost_rows, family_rows, mean, target_kind_cells  # benchmarks/release_pairs.py, beside this script
+# benchmarks/release_pairs.py, beside this script
+from release_pairs import body_pairs, cost_rows, family_rows, mean, target_kind_cells
 
 ROUNDS = (1, 2, 3, 4)
 UNPOSER_ALPHAS = (0.4, 1.0, 1.5)

@@ -119,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also transfer the target onto itself and take part of that error off: less error, one more window")
     tr.add_argument("--via-rest", action="store_true",
                     help="for a posed target, bring it to rest with the model first and blend in the transfer onto "
-                         "that: less error onto posed targets, about twice the time")
+                         "that: less error onto posed targets, about three times the time")
     tr.add_argument("--rigid", action="store_true",
                     help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
     tr.add_argument("--force", action="store_true", help="replace an existing output")

@@ -19,7 +19,8 @@ from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
-from lart_mini.pipeline.via_rest import ANSWER_ALPHA, RAMP, ROUNDS, SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body, share, via_rest
+from lart_mini.pipeline.via_rest import (ANSWER_ALPHA, RAMP, ROUNDS, SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body,
+                                        share, via_rest)
 
 
 def _capsule(subdivisions=1):

@@ -24,8 +24,8 @@ It needs the target's faces (for the refinement). Chosen on the human's seen spl
 samples that are not the release evaluation's (benchmarks/via_rest.md): a share of 0.8, with
 the target brought to rest by the self-corrected model (one round, alpha 0.4), is within 0.3%
 of the best of the grid at 1,200 and at 6,890 target vertices (0.9 and 0.7 were the best
-there). Every answer rigidly refined, the plain model's then goes 5.87 -> 4.73 x 1e-4 on those 128 samples, the
-self-corrected one 5.67 -> 4.63; targets at rest are left as they were.
+there). Every answer rigidly refined, the plain model's then goes 5.87 -> 4.73 x 1e-4 on those
+128 samples, the self-corrected one 5.67 -> 4.63; targets at rest are left as they were.
 
 In one go the model undoes only part of a pose it sees on a target, so the target is brought
 to rest `ROUNDS` times, each round from the last estimate (every round's answer refined onto
@@ -95,7 +95,8 @@ def share(d: torch.Tensor, top: float = SHARE, ramp: tuple[float, float] = RAMP)
     return top * ((d - lo) / (hi - lo)).clamp(0.0, 1.0)
 
 
-def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int, rounds: int = ROUNDS) -> torch.Tensor:
+def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int,
+            rounds: int = ROUNDS) -> torch.Tensor:
     """The target brought to rest by the model, refined onto its own patches, `rounds` times.
 
     The model undoes only part of a pose it sees on a target, so each round after the first
