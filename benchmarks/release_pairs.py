@@ -1,8 +1,8 @@
 """The human's target bodies scored with an inference option, beside the checkpoint's plain release figures.
 
-Shared by `mirror_average.py`, `self_correct.py`, `rigid.py` and `via_rest.py` (run as scripts, each finds this file
-beside it): the 6,890-vertex target and every body variant, 32 seen samples each, the same
-samples as the checkpoint's eval.json, which holds the plain model's figures; each family's
+Shared by `mirror_average.py`, `self_correct.py`, `rigid.py`, `via_rest.py` and `via_rest_rounds.py`
+(run as scripts, each finds this file beside it): the 6,890-vertex target and every body
+variant, 32 seen samples each, the same samples as the checkpoint's eval.json, which holds the plain model's figures; each family's
 ratio to no motion; and what an option costs in `transfer`, timed in turns.
 """
 from __future__ import annotations
