@@ -2,8 +2,9 @@
 
 Shared by `mirror_average.py`, `self_correct.py`, `rigid.py`, `via_rest.py` and `via_rest_rounds.py`
 (run as scripts, each finds this file beside it): the 6,890-vertex target and every body
-variant, 32 seen samples each, the same samples as the checkpoint's eval.json, which holds the plain model's figures; each family's
-ratio to no motion; and what an option costs in `transfer`, timed in turns.
+variant, 32 seen samples each, the same samples as the checkpoint's eval.json, which holds the
+plain model's figures; each family's ratio to no motion; and what an option costs in
+`transfer`, timed in turns.
 """
 from __future__ import annotations
 
