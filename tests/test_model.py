@@ -132,14 +132,19 @@ def test_overfits_one_batch():
     driving, target = make_inputs(dtype=torch.float32)
     gt = target[:, None] + 0.2 * torch.randn(B, T, N2, 3)
     optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    # The rate falls to 1% by the end: at a constant 3e-3 Adam's loss spikes now and then near
+    # the minimum, and whether a spike lands on the last step depended on the CPU's rounding.
+    schedule = torch.optim.lr_scheduler.LinearLR(optimiser, start_factor=1.0, end_factor=0.01, total_iters=300)
     losses = []
     for _ in range(300):
         optimiser.zero_grad()
         loss = F.mse_loss(model(driving, target), gt)
         loss.backward()
         optimiser.step()
+        schedule.step()
         losses.append(loss.item())
-    assert losses[-1] < 1e-2 * losses[0], (losses[0], losses[-1])
+    # seeds 0-3 at 1 and 2 threads ended at 1e-11 to 2e-6 of the first loss
+    assert losses[-1] < 1e-4 * losses[0], (losses[0], losses[-1])
 
 
 def test_chunked_attention_equals_unchunked_and_explicit_softmax():
