@@ -23,15 +23,16 @@ from lart_mini.pipeline.inference import transfer
 SAMPLES = 32
 
 
-def body_pairs(model, name: str, **how) -> list[tuple[str, dict, dict]]:
+def body_pairs(model, name: str, smpl: bool = True, **how) -> list[tuple[str, dict, dict]]:
     """(label, plain figures from eval.json, figures with `how`) for each target body.
 
     Args:
-        model: the checkpoint `name`, loaded. how: `evaluate`'s mirror= / self_correct=.
+        model: the checkpoint `name`, loaded. smpl: include the 6,890-vertex target.
+        how: `evaluate`'s mirror= / self_correct= / via_rest= / rigid=.
     """
     stored = json.loads(shipped(name).with_suffix(".eval.json").read_text())
     pairs = [("seen, 6,890-vertex target", stored["seen_smpl"],
-              evaluate(model, "seen", samples=SAMPLES, target_resolution="smpl", **how))]
+              evaluate(model, "seen", samples=SAMPLES, target_resolution="smpl", **how))] if smpl else []
     pairs += [(variant, stored["bodies"][variant], r)
               for variant, r in evaluate_bodies(model, samples=SAMPLES, **how).items()]
     return pairs

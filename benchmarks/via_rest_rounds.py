@@ -205,9 +205,8 @@ def release(names: list[str]) -> None:
                 families += family_rows(label, rows, ("before", "chosen"))
             print(summaries[-1], flush=True)
         if domain == "human":
-            for label, plain, now in body_pairs(model, name, self_correct=True, via_rest=True, rigid=True):
-                if label.startswith("seen, 6,890"):
-                    continue  # above, beside the setting before
+            # the 6,890-vertex target is above, beside the setting before
+            for label, plain, now in body_pairs(model, name, smpl=False, self_correct=True, via_rest=True, rigid=True):
                 bodies.append(f"| {label} | {plain['pmd'] * 1e4:.2f} | {now['pmd'] * 1e4:.2f} "
                               f"| {now['pmd'] / now['no_motion_pmd']:.3f} | {now['normal_error_deg']:.1f} |")
             posed = next(i for i in range(64)

@@ -174,7 +174,7 @@ def test_the_driving_frames_are_encoded_once_for_both_targets(monkeypatch):
     encode = model.encode_frames
     monkeypatch.setattr(model, "encode_frames", lambda frames, *args: encoded.append(frames) or encode(frames, *args))
     out = transfer(model, driving, target, via_rest=True, target_faces=f)
-    # the driving sequence, the rest body (once for every round of the unposing) and, in each
+    # the driving sequence, the rest body (once, for every round of the unposing) and, in each
     # round, the body being unposed driven by itself (its self-correction): the driving
     # sequence is not encoded again for the estimate at rest
     assert len(encoded) == 2 + ROUNDS

@@ -20,8 +20,8 @@ from lart_mini.network.model import LART
 from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
-from .self_correct import ALPHA, SelfCorrected
-from .via_rest import ANSWER_ALPHA, UNPOSE_ALPHA, rest_body, via_rest as blend_via_rest
+from .self_correct import SelfCorrected
+from .via_rest import UNPOSE_ALPHA, answer_alpha, rest_body, via_rest as blend_via_rest
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -134,7 +134,7 @@ def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: b
     if model is None:
         return None
     plain = MirrorAveraged(model) if mirror else model
-    final = SelfCorrected(plain, alpha=ANSWER_ALPHA if via_rest else ALPHA) if self_correct else plain
+    final = SelfCorrected(plain, alpha=answer_alpha(via_rest)) if self_correct else plain
     if not via_rest:
         return lambda driving, target, refiners=None: final(driving, target)
     rest, unposer = rest_body(domain), SelfCorrected(plain, alpha=UNPOSE_ALPHA)

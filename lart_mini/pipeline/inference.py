@@ -15,8 +15,8 @@ from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
 from .rigid import RigidRefiner
-from .self_correct import ALPHA, self_correct as correct_by_self_transfer
-from .via_rest import ANSWER_ALPHA, UNPOSE_ALPHA, rest_body, via_rest as blend_via_rest
+from .self_correct import self_correct as correct_by_self_transfer
+from .via_rest import UNPOSE_ALPHA, answer_alpha, rest_body, via_rest as blend_via_rest
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -184,18 +184,14 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
 
     frames = min(window, driving.shape[1])  # the self-transfer's and the unposing's window
 
-    def corrected(driving, target):  # blended via rest, the answers take a smaller share off
-        return correct_by_self_transfer(answer, driving, target, alpha=ANSWER_ALPHA if via_rest else ALPHA,
-                                        frames=frames)
-
-    def unposer(driving, target):  # what brings the target to rest: self-corrected harder (via_rest.UNPOSE_ALPHA)
-        return correct_by_self_transfer(answer, driving, target, alpha=UNPOSE_ALPHA, frames=frames)
+    def corrected(alpha):  # the answer with a share alpha of its self-transfer error taken off
+        return lambda driving, target: correct_by_self_transfer(answer, driving, target, alpha=alpha, frames=frames)
 
     # the target's own work (a factorisation, the rounds' map) once per target
     refiners = [RigidRefiner(t, target_faces) for t in target] if rigid or via_rest else None
-    final = corrected if self_correct else answer
-    out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)), unpose=unposer,
-                          frames=frames)
+    final = corrected(answer_alpha(via_rest)) if self_correct else answer
+    out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)),
+                          unpose=corrected(UNPOSE_ALPHA), frames=frames)
            if via_rest else final(driving, target))
     if rigid:
         out = torch.stack([refine(o) for refine, o in zip(refiners, out)])

@@ -48,6 +48,8 @@ import torch
 
 from lart_mini.network.losses import centre
 
+from .self_correct import ALPHA
+
 #: The estimate at rest's share of the answer for a clearly posed target (seen split; benchmarks/via_rest.md).
 SHARE = 0.8
 #: Relative distances (`distance`) between which the share rises from 0 to SHARE.
@@ -59,6 +61,11 @@ UNPOSE_ALPHA = 1.0
 #: The self-correction alpha of the answers when they are blended via rest (`transfer(self_correct=True,
 #: via_rest=True)`; without via rest, self_correct.ALPHA).
 ANSWER_ALPHA = 0.25
+
+
+def answer_alpha(via: bool) -> float:
+    """The self-correction alpha of an answer: `ANSWER_ALPHA` when it is blended via rest, else self_correct.ALPHA."""
+    return ANSWER_ALPHA if via else ALPHA
 
 
 @lru_cache(maxsize=None)
