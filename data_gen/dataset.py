@@ -38,6 +38,7 @@ SPLITS = {
 }
 TRAIN_IDENTITIES = 200
 _SHAPE_POOL_STREAM = 7  # seed-sequence tag of the training identity pool
+_STILL_STREAM = 11  # seed-sequence tag of the draw that stands the driving body at rest
 #: Window start times are drawn from [0, MAX_START) seconds of each motion.
 MAX_START = 4.0
 
@@ -60,6 +61,10 @@ class TripletConfig:
         explore_prob: train split only: the fraction of samples whose motion (and target
             pose) is an exploring motion that sweeps every DOF's range (`data_gen.explore`)
             instead of a seen family. 0 keeps the samples exactly as before it existed.
+        driving_rest_prob: the fraction of samples whose driving body stands at rest in every
+            frame, so the ground truth is the target at rest: the task of bringing a posed
+            target to rest (`lart_mini.pipeline.via_rest`). 0 keeps the samples exactly as
+            before it existed.
     """
 
     split: str = "train"
@@ -74,6 +79,7 @@ class TripletConfig:
     seed: int = 0
     domain: str = "human"
     explore_prob: float = 0.0
+    driving_rest_prob: float = 0.0
 
     def __post_init__(self):
         dom = domain(self.domain)  # raises for an unknown domain
@@ -88,6 +94,8 @@ class TripletConfig:
             raise ValueError(f"noise must be >= 0 metres, got {self.noise}")
         if not 0.0 <= self.explore_prob <= 1.0:
             raise ValueError(f"explore_prob must be within [0, 1], got {self.explore_prob}")
+        if not 0.0 <= self.driving_rest_prob <= 1.0:
+            raise ValueError(f"driving_rest_prob must be within [0, 1], got {self.driving_rest_prob}")
         if self.explore_prob > 0 and self.split != "train":
             # the test splits measure the named families; exploring motions are for training only
             raise ValueError(f"explore_prob applies to the train split only, got split={self.split!r}")
@@ -172,8 +180,16 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     # driving motion explores): what varies between splits is the motion to transfer.
     target_motion = dom.sample_motion(rng, (EXPLORE,) if families == (EXPLORE,) else dom.seen)
     target_time = float(rng.uniform(0.0, MAX_START))
-    driving = centre(dom.pose(tmpl_d, shape_a, motion, times))
-    gt = centre(dom.pose(tmpl_t, shape_b, motion, times))
+    # From a stream of its own: a sample's every other draw (target, shapes, vertex orders) is
+    # the same whatever driving_rest_prob is, so the same target can be scored both ways.
+    still = (config.driving_rest_prob > 0 and np.random.default_rng(
+        [config.seed, code, index, *dom.seed_tag, _STILL_STREAM]).uniform() < config.driving_rest_prob)
+    if still:  # both bodies at rest in every frame: the target's pose is to be undone
+        driving = np.repeat(centre(dom.shaped_rest(tmpl_d, shape_a)[0])[None], len(times), axis=0)
+        gt = np.repeat(centre(dom.shaped_rest(tmpl_t, shape_b)[0])[None], len(times), axis=0)
+    else:
+        driving = centre(dom.pose(tmpl_d, shape_a, motion, times))
+        gt = centre(dom.pose(tmpl_t, shape_b, motion, times))
     if at_rest:
         target = centre(dom.shaped_rest(tmpl_t, shape_b)[0])
     else:
@@ -191,6 +207,8 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
         "driving_shape": shape_a.to_dict(), "target_shape": shape_b.to_dict(),
         "target_at_rest": bool(at_rest),
     }
+    if still:  # no motion was transferred: the family drawn is not the sample's
+        info.update(family="rest", driving_at_rest=True)
     return Triplet(driving, target, gt, faces_d, faces_t, perm_d, perm_t, info)
 
 

@@ -1,5 +1,7 @@
 """Exploring motions (training only): they cover every DOF's range, stay smooth and in limits,
 keep ground truth exact, and never reach the test splits."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -91,3 +93,25 @@ def test_the_committed_coverage_table_is_current():
 
     committed = (Path(__file__).parents[1] / "data_gen" / "COVERAGE.md").read_text()
     assert committed == coverage_markdown(), "regenerate data_gen/COVERAGE.md with data_gen.explore.coverage_markdown()"
+
+
+def test_driving_rest_prob_stands_the_driving_body_at_rest_and_keeps_the_target():
+    base = TripletConfig(split="seen", seed=3, shuffle=False)
+    dom = domain("human")
+    for i in range(4):
+        plain, still = make_triplet(base, i), make_triplet(replace(base, driving_rest_prob=1.0), i)
+        # the same target (pose, shape, vertex order): only the motion is replaced by standing still
+        assert np.array_equal(plain.target, still.target)
+        assert still.info["driving_at_rest"] and still.info["family"] == "rest" and "driving_at_rest" not in plain.info
+        shape_a = dom.shape(**still.info["driving_shape"])
+        shape_b = dom.shape(**still.info["target_shape"])
+        rest_a = centre(dom.shaped_rest(dom.template("small"), shape_a)[0])
+        rest_b = centre(dom.shaped_rest(dom.template("small"), shape_b)[0])
+        assert np.allclose(still.driving, rest_a[None].repeat(3, 0), atol=1e-6)
+        assert np.allclose(still.ground_truth, rest_b[None].repeat(3, 0), atol=1e-6)  # the ground truth is the target at rest
+    assert np.array_equal(make_triplet(base, 2).driving, make_triplet(replace(base, driving_rest_prob=0.0), 2).driving)
+    half = [make_triplet(replace(base, driving_rest_prob=0.5, length=40), i).info.get("driving_at_rest", False)
+            for i in range(40)]
+    assert 8 <= sum(half) <= 32
+    with pytest.raises(ValueError, match="driving_rest_prob"):
+        TripletConfig(driving_rest_prob=-0.1)
