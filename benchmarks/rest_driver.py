@@ -19,11 +19,15 @@ is still brought to rest by lart_small (4 rounds, self-corrected at alpha 1). Th
    evaluation's samples (128 per split, seed 0) and on the 6,890-vertex target (32 seen
    samples): PMD, the paired gain with its 95% bootstrap interval, posed targets and targets
    at rest, the face-normal error, each family's ratio to no motion. Appends to `rest_driver.md`.
+3. (`--package`) runs the shipped rest driver through the package: the target bodies that are
+   not the template's own (`evaluate_bodies`, 32 seen samples each) and the cost in
+   `transfer`. Appends to `rest_driver.md`.
 
 The unseen split and the release figures are reported, never chosen on.
 
 Run: python benchmarks/rest_driver.py runs/rest_driver_small/last.pt; then
-     python benchmarks/rest_driver.py --release runs/rest_driver_small/last.pt
+     python benchmarks/rest_driver.py --release runs/rest_driver_small/last.pt; then, with the
+     driver released as lart_mini/checkpoints/rest_driver_small.pt, python benchmarks/rest_driver.py --package
 """
 from __future__ import annotations
 
@@ -40,12 +44,12 @@ from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import load_model, shipped
-from lart_mini.pipeline.evaluation import bootstrap_ci
+from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate_bodies
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
 # beside this script
-from release_pairs import family_rows, mean, target_kind_cells
+from release_pairs import cost_rows, family_rows, mean, target_kind_cells
 from via_rest_rounds import Parts, estimates
 
 MODELS = ("lart_small", "driver")
@@ -189,8 +193,35 @@ def release(candidate: str) -> None:
     print("\n".join(text))
 
 
+def package_rows() -> None:
+    """The shipped rest driver through the package (`evaluate_bodies`, `transfer`): the target bodies
+    and the cost, appended to `rest_driver.md`."""
+    torch.set_num_threads(2)
+    start = time.time()
+    model, driver = load_model(shipped("lart_small"))[0], load_model(shipped(package.REST_DRIVER))[0]
+    how = {"self_correct": True, "via_rest": True, "rigid": True}
+    bodies = evaluate_bodies(model, samples=SMPL_SAMPLES, rest_driver=driver, **how)
+    rows = [f"| {name} | {r['pmd'] * 1e4:.2f} | {r['no_motion_pmd'] * 1e4:.2f} | {r['pmd'] / r['no_motion_pmd']:.3f} "
+            f"| {r['normal_error_deg']:.1f} |" for name, r in bodies.items()]
+    costs = cost_rows(model, rest_driver=driver, **how)
+    text = ["", f"## Through the package: `transfer(..., self_correct=True, via_rest=True, rigid=True, "
+            f"rest_driver=load_pretrained(\"{package.REST_DRIVER}\"))`", "",
+            f"`python benchmarks/rest_driver.py --package`; {cpu_model()}, {(time.time() - start) / 60:.1f} min.", "",
+            f"Target bodies that are not the template's own ({SMPL_SAMPLES} seen samples each, seed 0, as "
+            "`lart-mini release`; `evaluate_bodies`):", "",
+            "| body | PMD | no motion | ratio | normals (deg) |", "|---|---|---|---|---|", *rows, "",
+            "Cost, ms per output frame of `transfer` (30 SMPL-sized frames onto a posed target), plain lart_small "
+            "against the option, timed in turns:", "",
+            "| N2 | plain | with the option | ratio |", "|---|---|---|---|", *costs]
+    with OUT.open("a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--release"]:
         release(sys.argv[2])
+    elif sys.argv[1:2] == ["--package"]:
+        package_rows()
     else:
         choose(sys.argv[1])
