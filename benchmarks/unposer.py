@@ -4,7 +4,7 @@
 sequence) and it undoes only part of the pose in one go: the package asks four times
 (`via_rest.ROUNDS`), self-corrected at alpha 1. That task, a driving body standing still, is one
 the model hardly saw in training. `configs/unpose_small.json` fine-tunes lart_small on it alone
-(`driving_rest_prob` 1: the ground truth is the target at rest; 4,000 steps x 4 at 1e-4, 17
+(`driving_rest_prob` 1: the ground truth is the target at rest; 4,000 steps x 4 at 1e-4, 16
 min on the 2-core EPYC). This script
 
 1. measures, on the human's seen split, on samples that are not the release's (seed 1), how

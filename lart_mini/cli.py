@@ -14,6 +14,11 @@ from lart_mini.meshes.validate import InputError
 from lart_mini.pipeline.checkpoint import CheckpointError
 
 
+REST_DRIVER_HELP = ("with --via-rest, the model that answers onto the target and its estimate at rest: auto (with "
+                    "the shipped model, the domain's shipped rest driver where it has one, the human's "
+                    "rest_driver_small; else the model itself), self (the model itself), or a checkpoint")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="lart-mini", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -62,6 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="score the answer blended with the transfer onto the target brought to rest by the model first")
     e.add_argument("--rigid", action="store_true",
                    help="score the answer refined as rigidly as possible towards the target's own surface")
+    e.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -122,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "that: less error onto posed targets, about three times the time")
     tr.add_argument("--rigid", action="store_true",
                     help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
+    tr.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

@@ -13,6 +13,28 @@ from pathlib import Path
 from lart_mini.meshes.validate import InputError
 
 
+def _rest_driver(choice: str, domain: str, via_rest: bool, shipped_model: bool, device=None):
+    """The model `--rest-driver` names for `--via-rest` (None: the model answers itself).
+
+    auto: the domain's shipped rest driver (`via_rest.REST_DRIVER` for the human, a fine-tune of
+    lart_small) where there is one, with the shipped model only (`shipped_model`: no --checkpoint
+    given), so a checkpoint of your own is scored on its own answers; self: none; anything
+    else: a checkpoint path or a shipped checkpoint's name.
+    """
+    from lart_mini.pipeline.checkpoint import CHECKPOINTS, checkpoint_path, load_model
+    from lart_mini.pipeline.via_rest import REST_DRIVER
+
+    if not via_rest or choice == "self":
+        return None
+    if choice == "auto":
+        path = CHECKPOINTS / f"{REST_DRIVER}.pt"
+        if domain != "human" or not shipped_model or not path.is_file():
+            return None
+    else:
+        path = checkpoint_path(choice)
+    return load_model(path, map_location=device)[0]
+
+
 def generate(args) -> int:
     from tqdm import tqdm
 
@@ -80,23 +102,29 @@ def evaluate(args) -> int:
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
     body = domain_of(payload)
+    driver = _rest_driver(args.rest_driver, body, args.via_rest, args.checkpoint is None,
+                          next(model.parameters()).device)
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
-                                    self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid)
+                                    self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
+                                    rest_driver=driver)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
                                        mirror=args.mirror, self_correct=args.self_correct, via_rest=args.via_rest,
-                                       rigid=args.rigid)
+                                       rigid=args.rigid, rest_driver=driver)
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
                                  ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid)) if on]
+    if driver is not None:
+        how.append(f"answered by the rest driver {args.rest_driver}")
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
     print(report(result))
     if args.json:
         Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
                                                "mirror": args.mirror, "self_correct": args.self_correct,
                                                "via_rest": args.via_rest, "rigid": args.rigid,
+                                               "rest_driver": None if driver is None else args.rest_driver,
                                                **result}, indent=2))
     return 0
 
@@ -239,7 +267,9 @@ def transfer(args) -> int:
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
     frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror,
                       self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
-                      target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None).numpy()
+                      target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None,
+                      rest_driver=_rest_driver(args.rest_driver, args.domain, args.via_rest,
+                                               args.checkpoint is None)).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

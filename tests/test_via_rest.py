@@ -19,7 +19,8 @@ from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.evaluation import evaluate
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline.self_correct import SelfCorrected
-from lart_mini.pipeline.via_rest import (ANSWER_ALPHA, RAMP, ROUNDS, SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body,
+from lart_mini.pipeline.via_rest import (ANSWER_ALPHA, RAMP, REST_DRIVER, REST_DRIVER_ALPHA, REST_DRIVER_SHARE, ROUNDS,
+                                        SHARE, UNPOSE_ALPHA, at_rest, distance, rest_body,
                                         share, via_rest)
 
 
@@ -191,3 +192,64 @@ def test_evaluate_through_transfer_windows_scores_the_same_answer():
     assert windowed["pmd"] == pytest.approx(whole["pmd"], rel=1e-4)
     assert windowed["normal_error_deg"] == pytest.approx(whole["normal_error_deg"], rel=1e-3)
     assert whole["pmd"] != evaluate(model, "seen", samples=2, batch_size=2, window=3)["pmd"]
+
+
+def _other_model():
+    """A second tiny float64 model with other weights: a rest driver that is not the unposing model."""
+    torch.manual_seed(5)
+    other = tiny_wrapped_model()
+    with torch.no_grad():
+        for p in other.parameters():
+            p.add_(0.05 * torch.randn_like(p))
+    return other
+
+
+def test_a_rest_driver_gives_both_answers_while_the_model_brings_the_target_to_rest():
+    model, driver = tiny_wrapped_model(), _other_model()
+    driving, _ = tiny_float64_inputs()
+    v, f = _capsule()
+    target = torch.from_numpy(v)[None].expand(2, -1, -1).contiguous()
+    with pytest.raises(InputError, match="via_rest"):
+        transfer(model, driving, target, rest_driver=driver)
+    centred, d = centre(target), centre(driving)
+    refiners = [RigidRefiner(t, f) for t in centred]
+    for self_correct in (False, True):
+        out = transfer(model, driving, target, self_correct=self_correct, via_rest=True, target_faces=f,
+                       rest_driver=driver)
+        with torch.no_grad():
+            expected = via_rest(SelfCorrected(driver, alpha=REST_DRIVER_ALPHA if self_correct else 0.0), d, centred,
+                                refiners, centre(rest_body().double()), unpose=SelfCorrected(model, alpha=UNPOSE_ALPHA),
+                                top=REST_DRIVER_SHARE)
+        assert float((out - expected).abs().max()) < 1e-6
+        itself = transfer(model, driving, target, self_correct=self_correct, via_rest=True, target_faces=f)
+        assert float((out - itself).abs().max()) > 1e-4  # the driver's answers, not the model's
+    # evaluate takes it the same way, on the whole batch and through transfer's windows
+    how = {"samples": 2, "batch_size": 2, "self_correct": True, "via_rest": True, "rigid": True}
+    small, other = tiny_wrapped_model().float(), _other_model().float()
+    driven = evaluate(small, "seen", rest_driver=other, **how)
+    assert driven["pmd"] != evaluate(small, "seen", **how)["pmd"]
+    assert driven["pmd"] == pytest.approx(evaluate(small, "seen", window=3, rest_driver=other, **how)["pmd"], rel=1e-4)
+
+
+@torch.no_grad()
+def test_the_shipped_rest_driver_errs_less_than_the_model_via_rest():
+    # seed 2: neither the choice's samples (seed 1) nor the release evaluation's (seed 0)
+    model, driver = load_pretrained(), load_pretrained(REST_DRIVER)
+    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=8, seed=2))
+    itself, driven = [], []
+    for t in map(TripletDataset.tensors, map(ds.triplet, range(8))):
+        how = {"via_rest": True, "rigid": True, "target_faces": t["target_faces"]}
+        itself.append(float(pmd(transfer(model, t["driving"], t["target"], self_correct=True, **how), t["ground_truth"])))
+        driven.append(float(pmd(transfer(model, t["driving"], t["target"], rest_driver=driver, **how), t["ground_truth"])))
+    assert np.mean(driven) < np.mean(itself)
+
+
+def test_the_cli_takes_the_shipped_rest_driver_with_the_shipped_model_only():
+    from lart_mini.commands import _rest_driver
+
+    assert _rest_driver("auto", "human", True, True) is not None
+    assert _rest_driver("auto", "human", True, False) is None  # your own --checkpoint answers itself
+    assert _rest_driver("self", "human", True, True) is None
+    assert _rest_driver("auto", "hand", True, True) is None  # the human's driver only
+    assert _rest_driver("auto", "human", False, True) is None  # only with --via-rest
+    assert _rest_driver(REST_DRIVER, "human", True, False) is not None  # named: taken with any model

@@ -21,7 +21,8 @@ from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
 from .self_correct import SelfCorrected
-from .via_rest import UNPOSE_ALPHA, answer_alpha, rest_body, via_rest as blend_via_rest
+from .via_rest import (REST_DRIVER_ALPHA, REST_DRIVER_SHARE, SHARE, UNPOSE_ALPHA, answer_alpha, rest_body,
+                       via_rest as blend_via_rest)
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -58,7 +59,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              resolution: str = "small", target_resolution: str | None = None,
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human", mirror: bool = False,
-             self_correct: bool = False, via_rest: bool = False, rigid: bool = False) -> dict:
+             self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
+             rest_driver: LART | None = None) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -74,6 +76,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             (`lart_mini.pipeline.self_correct`; after the mirror average, with both).
         via_rest: score the answer blended with the transfer onto the target brought to rest
             by the model (`lart_mini.pipeline.via_rest`, with the domain's template at rest).
+        rest_driver: for `via_rest`, the model that answers onto the target and its estimate
+            at rest (as `transfer`'s).
         rigid: score the answer refined as rigidly as possible towards the target's own
             surface (`lart_mini.pipeline.rigid`; after the others).
 
@@ -96,7 +100,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = _answering(model, mirror, self_correct, via_rest, domain)
+    run = _answering(model, mirror, self_correct, via_rest, domain, rest_driver)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -115,7 +119,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             else:  # one sample at a time: transfer takes one set of faces, and builds its refiner once
                 pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
                                              self_correct=self_correct, via_rest=via_rest, rigid=rigid,
-                                             target_faces=it["target_faces"], rest=rest_body(domain))
+                                             target_faces=it["target_faces"], rest=rest_body(domain),
+                                             rest_driver=rest_driver)
                                     for d, tg, it in zip(driving, target, items)])
         for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
@@ -127,18 +132,28 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     return out
 
 
-def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bool = False, domain: str = "human"):
+def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bool = False, domain: str = "human",
+               rest_driver: LART | None = None):
     """What `evaluate` scores, (driving, target, refiners) -> answer: the model, its mirror average,
     either self-corrected, any of them blended via the target at rest (`refiners`: each target's
-    RigidRefiner, for `via_rest`); None without a model."""
+    RigidRefiner, for `via_rest`; the answers `rest_driver`'s when one is given, as `transfer`
+    does); None without a model."""
     if model is None:
         return None
+    if rest_driver is not None and not via_rest:
+        raise ValueError("rest_driver answers onto the target brought to rest: pass via_rest=True with it")
     plain = MirrorAveraged(model) if mirror else model
-    final = SelfCorrected(plain, alpha=answer_alpha(via_rest)) if self_correct else plain
+    if rest_driver is not None:
+        rest_driver.eval()
+        driver = MirrorAveraged(rest_driver) if mirror else rest_driver
+        final, top = SelfCorrected(driver, alpha=REST_DRIVER_ALPHA if self_correct else 0.0), REST_DRIVER_SHARE
+    else:
+        final, top = SelfCorrected(plain, alpha=answer_alpha(via_rest)) if self_correct else plain, SHARE
     if not via_rest:
         return lambda driving, target, refiners=None: final(driving, target)
     rest, unposer = rest_body(domain), SelfCorrected(plain, alpha=UNPOSE_ALPHA)
-    return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=unposer)
+    return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=unposer,
+                                                            top=top)
 
 
 def _groups(rows: list[dict], key: str, with_model: bool) -> dict:
@@ -180,7 +195,8 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 @torch.no_grad()
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
-                    self_correct: bool = False, via_rest: bool = False, rigid: bool = False) -> dict:
+                    self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
+                    rest_driver: LART | None = None) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
@@ -188,13 +204,13 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
     original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`, `via_rest`, `rigid`: as `evaluate`.
+    `self_correct`, `via_rest`, `rigid`, `rest_driver`: as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    run = _answering(model, mirror, self_correct, via_rest)
+    run = _answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver)
     out = {}
     for variant in ("original", *variants):
         rows = []
@@ -213,7 +229,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
                        smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
-                       via_rest: bool = False, rigid: bool = False) -> dict:
+                       via_rest: bool = False, rigid: bool = False, rest_driver: LART | None = None) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
@@ -222,9 +238,10 @@ def release_evaluation(model: LART, domain: str = "human", samples: int = 128, b
     `self_correct`, `via_rest`, `rigid`: all of it for the model's mirror average
     (`lart_mini.pipeline.mirror`), self-corrected (`lart_mini.pipeline.self_correct`), blended
     via the target at rest (`lart_mini.pipeline.via_rest`), rigidly refined
-    (`lart_mini.pipeline.rigid`), or any of them together.
+    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`: as `evaluate`.
     """
-    how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid}
+    how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid,
+           "rest_driver": rest_driver}
     out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":

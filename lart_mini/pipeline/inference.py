@@ -16,7 +16,8 @@ from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
-from .via_rest import UNPOSE_ALPHA, answer_alpha, rest_body, via_rest as blend_via_rest
+from .via_rest import (REST_DRIVER_ALPHA, REST_DRIVER_SHARE, SHARE, UNPOSE_ALPHA, answer_alpha, rest_body,
+                       via_rest as blend_via_rest)
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -87,7 +88,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
              overlap: int = 1, frames_per_pass: int = 3, vertex_chunk: int = DECODE_CHUNK,
              scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False, target_faces=None,
-             rest: torch.Tensor | None = None) -> torch.Tensor:
+             rest: torch.Tensor | None = None, rest_driver: LART | None = None) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -131,6 +132,11 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         rest: FloatTensor of shape (N0, 3), metres: a body at rest of the model's kind, the
             driving sequence `via_rest` brings the target to rest with (default: the
             human template at rest, `via_rest.rest_body()`).
+        rest_driver: for `via_rest`, a model trained on targets at rest (the human's:
+            `load_pretrained(via_rest.REST_DRIVER)`): it gives both answers, onto the target
+            and onto its estimate at rest (self-corrected at `via_rest.REST_DRIVER_ALPHA`
+            with `self_correct`), the estimate's share rising to `via_rest.REST_DRIVER_SHARE`;
+            `model` still brings the target to rest. Less error (benchmarks/rest_driver.md).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
@@ -159,6 +165,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             option = "rigid refinement" if rigid else "via_rest"
             raise InputError(f"{option} needs the target's triangles: pass target_faces=(F, 3) indices")
         target_faces = check_faces(target_faces, target.shape[1], "target_faces")
+    if rest_driver is not None and not via_rest:
+        raise InputError("rest_driver answers onto the target brought to rest: pass via_rest=True with it")
     if via_rest:
         rest = rest_body() if rest is None else check_points(rest, "rest")
         rest = rest * scale_factor(rest, "rest", scale)
@@ -172,26 +180,30 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     # Each driving sequence's frames encoded once, whatever the targets it drives: via_rest
     # transfers the same sequence onto the target and onto its estimate at rest. Keyed by the
     # tensor itself (kept alive here, so its id is not reused).
-    encoded: dict[int, tuple[torch.Tensor, EncodedFrames]] = {}
+    encoded: dict[tuple[int, int], tuple[torch.Tensor, EncodedFrames]] = {}
 
-    def run(driving, target):
-        if id(driving) not in encoded:
-            encoded[id(driving)] = (driving, _encode_frames(model, driving, frames_per_pass, vertex_chunk))
-        return _transfer_centred(model, encoded[id(driving)][1], target, window, overlap, frames_per_pass, vertex_chunk)
+    def answer_of(net):  # net's transfer, or its mirror average with `mirror`
+        def run(driving, target):
+            key = id(net), id(driving)
+            if key not in encoded:
+                encoded[key] = (driving, _encode_frames(net, driving, frames_per_pass, vertex_chunk))
+            return _transfer_centred(net, encoded[key][1], target, window, overlap, frames_per_pass, vertex_chunk)
+        return (lambda driving, target: mirror_average(run, driving, target)) if mirror else run
 
-    def answer(driving, target):  # the mirror average, or the plain transfer
-        return mirror_average(run, driving, target) if mirror else run(driving, target)
-
+    answer = answer_of(model)
     frames = min(window, driving.shape[1])  # the self-transfer's and the unposing's window
 
-    def corrected(alpha):  # the answer with a share alpha of its self-transfer error taken off
-        return lambda driving, target: correct_by_self_transfer(answer, driving, target, alpha=alpha, frames=frames)
+    def corrected(alpha, run=answer):  # run with a share alpha of its self-transfer error taken off
+        return lambda driving, target: correct_by_self_transfer(run, driving, target, alpha=alpha, frames=frames)
 
     # the target's own work (a factorisation, the rounds' map) once per target
     refiners = [RigidRefiner(t, target_faces) for t in target] if rigid or via_rest else None
-    final = corrected(answer_alpha(via_rest)) if self_correct else answer
+    if rest_driver is not None:
+        final, top = corrected(REST_DRIVER_ALPHA if self_correct else 0.0, answer_of(rest_driver)), REST_DRIVER_SHARE
+    else:
+        final, top = corrected(answer_alpha(via_rest)) if self_correct else answer, SHARE
     out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)),
-                          unpose=corrected(UNPOSE_ALPHA), frames=frames)
+                          unpose=corrected(UNPOSE_ALPHA), top=top, frames=frames)
            if via_rest else final(driving, target))
     if rigid:
         out = torch.stack([refine(o) for refine, o in zip(refiners, out)])
@@ -270,7 +282,7 @@ def interpolate(model: LART, start: torch.Tensor, end: torch.Tensor, target: tor
 def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: int = 3,
             scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
             self_correct: bool = False, via_rest: bool = False, rigid: bool = False, template_faces=None,
-            rest: torch.Tensor | None = None) -> torch.Tensor:
+            rest: torch.Tensor | None = None, rest_driver: LART | None = None) -> torch.Tensor:
     """Clean a noisy sequence by transferring its motion onto a clean mesh of the same body.
 
     The model only reads the driving meshes through order-invariant pooled and attended
@@ -282,7 +294,7 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
         template: FloatTensor of shape (N2, 3), a clean mesh of the subject, metres.
         mirror: average with the mirror images' answer, as `transfer` does.
         self_correct: take off part of the self-transfer's error, as `transfer` does.
-        via_rest, rest: bring a posed template to rest first, as `transfer` does.
+        via_rest, rest, rest_driver: bring a posed template to rest first, as `transfer` does.
         rigid, template_faces: refine towards the template's own surface, as `transfer` does
             (`target_faces`; `via_rest` needs them too).
 
@@ -292,4 +304,4 @@ def denoise(model: LART, noisy: torch.Tensor, template: torch.Tensor, window: in
     noisy = check_points(noisy, "noisy", dims=(3,))
     template = check_points(template, "template")
     return transfer(model, noisy, template, window=window, scale=scale, mirror=mirror, self_correct=self_correct,
-                    via_rest=via_rest, rigid=rigid, target_faces=template_faces, rest=rest)
+                    via_rest=via_rest, rigid=rigid, target_faces=template_faces, rest=rest, rest_driver=rest_driver)

@@ -37,6 +37,15 @@ shares 0.8 and 1: 4 rounds, alphas 1 and 0.25, share 0.8. Every answer rigidly r
 4.63 -> 4.18 x 1e-4 at 1,200 target vertices and 4.63 -> 4.33 at 6,890 against the setting
 above (one round, alpha 0.4); 3 rounds give 4.21 and 4.34.
 
+Either way the answering model mostly drives a body at rest, which lart_small (trained with
+nine targets in ten posed) is not specialised for. A rest driver, lart_small fine-tuned on
+targets at rest only (`REST_DRIVER`), gives both answers when it is passed (`rest_driver=`),
+not self-corrected, the estimate's share rising to 1; lart_small still brings the target to
+rest. Chosen by a stated rule on the same seen samples (benchmarks/rest_driver.md) over which
+model answers which way, the answers' alpha and the share: 4.18 -> 3.73 at 1,200 vertices and
+4.33 -> 4.01 at 6,890, every answer rigidly refined. A fine-tune that brings targets to rest
+(`configs/unpose_small.json`) lost to lart_small's rounds instead (benchmarks/unposer.md).
+
 Dimensions: B batch, T frames, N0 rest body vertices, N1 driving vertices, N2 target vertices.
 """
 from __future__ import annotations
@@ -61,6 +70,14 @@ UNPOSE_ALPHA = 1.0
 #: The self-correction alpha of the answers when they are blended via rest (`transfer(self_correct=True,
 #: via_rest=True)`; without via rest, self_correct.ALPHA).
 ANSWER_ALPHA = 0.25
+#: The human's rest driver, lart_mini/checkpoints/<REST_DRIVER>.pt: lart_small fine-tuned on targets
+#: at rest only (configs/rest_driver_small.json). Given one, `transfer(via_rest=True, rest_driver=...)`
+#: has it give both answers, onto the target and onto its estimate at rest (the model still brings
+#: the target to rest), self-corrected at REST_DRIVER_ALPHA, the estimate's share up to
+#: REST_DRIVER_SHARE (benchmarks/rest_driver.md).
+REST_DRIVER = "rest_driver_small"
+REST_DRIVER_ALPHA = 0.0
+REST_DRIVER_SHARE = 1.0
 
 
 def answer_alpha(via: bool) -> float:
