@@ -1,10 +1,10 @@
 """The human's target bodies scored with an inference option, beside the checkpoint's plain release figures.
 
-Shared by `mirror_average.py`, `self_correct.py`, `rigid.py`, `via_rest.py` and `via_rest_rounds.py`
-(run as scripts, each finds this file beside it): the 6,890-vertex target and every body
-variant, 32 seen samples each, the same samples as the checkpoint's eval.json, which holds the
-plain model's figures; each family's ratio to no motion; and what an option costs in
-`transfer`, timed in turns.
+Shared by `mirror_average.py`, `self_correct.py`, `rigid.py`, `via_rest.py`, `via_rest_rounds.py`
+and `rest_driver.py` (run as scripts, each finds this file beside it): the 6,890-vertex target
+and every body variant, 32 seen samples each, the same samples as the checkpoint's eval.json,
+which holds the plain model's figures; two settings scored sample by sample and their paired
+gain; each family's ratio to no motion; and what an option costs in `transfer`, timed in turns.
 """
 from __future__ import annotations
 
@@ -14,11 +14,14 @@ import time
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, make_triplet
+from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 
+from lart_mini.meshes.surface import normal_error_deg
+from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import shipped
-from lart_mini.pipeline.evaluation import evaluate, evaluate_bodies
+from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate, evaluate_bodies
 from lart_mini.pipeline.inference import transfer
+from lart_mini.pipeline.rigid import RigidRefiner
 
 SAMPLES = 32
 
@@ -36,6 +39,37 @@ def body_pairs(model, name: str, smpl: bool = True, **how) -> list[tuple[str, di
     pairs += [(variant, stored["bodies"][variant], r)
               for variant, r in evaluate_bodies(model, samples=SAMPLES, **how).items()]
     return pairs
+
+
+@torch.no_grad()
+def paired_rows(ds: TripletDataset, rest: torch.Tensor, answers, before, chosen) -> list[dict]:
+    """Per sample of `ds`: family, target kind ("at_rest"), no-motion PMD ("still"), and the PMD
+    and face-normal error of two settings ("before", "chosen", "normals_before", "normals_chosen").
+
+    `answers(driving (1, T, N1, 3), target (1, N2, 3), refine, rest, settings)` gives
+    {setting: the refined answer (T, N2, 3)} (`via_rest_rounds.py`, `rest_driver.py`).
+    """
+    rows = []
+    for i in range(len(ds)):
+        trip = ds.triplet(i)
+        t = TripletDataset.tensors(trip)
+        d, tg, gt, faces = t["driving"][None], t["target"][None], t["ground_truth"], t["target_faces"]
+        got = answers(d, tg, RigidRefiner(tg[0], faces), rest, [before, chosen])
+        row = {"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],
+               "still": float(pmd(tg.expand_as(gt[None])[0], gt))}
+        for name, s in (("before", before), ("chosen", chosen)):
+            row[name] = float(pmd(got[s], gt))
+            row[f"normals_{name}"] = float(normal_error_deg(got[s], gt, faces).mean())
+        rows.append(row)
+    return rows
+
+
+def gain(rows: list[dict]) -> str:
+    """`+g [lo, hi], k of n`: the mean paired gain before - chosen (x 1e-4), its 95% bootstrap
+    interval, and how many samples the choice is better on."""
+    g = (np.array([r["before"] for r in rows]) - np.array([r["chosen"] for r in rows])) * 1e4
+    lo, hi = bootstrap_ci(g)
+    return f"{g.mean():+.2f} [{lo:+.2f}, {hi:+.2f}], {(g > 0).sum()} of {len(g)}"
 
 
 def mean(rows: list[dict], key) -> float:

@@ -41,15 +41,14 @@ import torch
 
 from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
-from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import load_model, shipped
-from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate_bodies
+from lart_mini.pipeline.evaluation import evaluate_bodies
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
 # beside this script
-from release_pairs import cost_rows, family_rows, mean, target_kind_cells
+from release_pairs import cost_rows, family_rows, gain, mean, paired_rows, target_kind_cells
 from via_rest_rounds import Parts, estimates
 
 MODELS = ("lart_small", "driver")
@@ -136,29 +135,10 @@ def choose(candidate: str) -> None:
     print("\n".join(text))
 
 
-@torch.no_grad()
 def release_rows(models, split: str, samples: int, resolution: str, chosen) -> list[dict]:
     """Per sample: family, target kind, no-motion PMD, PMD and normals of the package's setting and the choice."""
     ds = TripletDataset(TripletConfig(split=split, frames=3, length=samples, seed=0, target_resolution=resolution))
-    rest, rows = rest_body("human"), []
-    for i in range(samples):
-        trip = ds.triplet(i)
-        t = TripletDataset.tensors(trip)
-        d, tg, gt, faces = t["driving"][None], t["target"][None], t["ground_truth"], t["target_faces"]
-        got = answers(models, d, tg, RigidRefiner(tg[0], faces), rest, [BEFORE, chosen])
-        row = {"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],
-               "still": float(pmd(tg.expand_as(gt[None])[0], gt))}
-        for name, s in (("before", BEFORE), ("chosen", chosen)):
-            row[name] = float(pmd(got[s], gt))
-            row[f"normals_{name}"] = float(normal_error_deg(got[s], gt, faces).mean())
-        rows.append(row)
-    return rows
-
-
-def gain(rows) -> str:
-    g = (np.array([r["before"] for r in rows]) - np.array([r["chosen"] for r in rows])) * 1e4
-    lo, hi = bootstrap_ci(g)
-    return f"{g.mean():+.2f} [{lo:+.2f}, {hi:+.2f}], {(g > 0).sum()} of {len(g)}"
+    return paired_rows(ds, rest_body("human"), lambda *args: answers(models, *args), BEFORE, chosen)
 
 
 def release(candidate: str) -> None:
