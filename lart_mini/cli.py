@@ -125,7 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also transfer the target onto itself and take part of that error off: less error, one more window")
     tr.add_argument("--via-rest", action="store_true",
                     help="for a posed target, bring it to rest with the model first and blend in the transfer onto "
-                         "that: less error onto posed targets, about three times the time")
+                         "that (the human's rest driver answering, see --rest-driver): less error, about two and a "
+                         "half times the time (three without the driver)")
     tr.add_argument("--rigid", action="store_true",
                     help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
     tr.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)

@@ -116,15 +116,18 @@ def evaluate(args) -> int:
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
                                  ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid)) if on]
+    from lart_mini.pipeline.via_rest import REST_DRIVER
+
+    driver_name = None if driver is None else REST_DRIVER if args.rest_driver == "auto" else args.rest_driver
     if driver is not None:
-        how.append(f"answered by the rest driver {args.rest_driver}")
+        how.append(f"answered by the rest driver {driver_name}")
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
     print(report(result))
     if args.json:
         Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
                                                "mirror": args.mirror, "self_correct": args.self_correct,
                                                "via_rest": args.via_rest, "rigid": args.rigid,
-                                               "rest_driver": None if driver is None else args.rest_driver,
+                                               "rest_driver": driver_name,
                                                **result}, indent=2))
     return 0
 

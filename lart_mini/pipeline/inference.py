@@ -122,8 +122,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         via_rest: for a posed target, first bring it to rest with the model (self-corrected
             at `via_rest.UNPOSE_ALPHA`, refined onto its own patches, `via_rest.ROUNDS` times),
             transfer onto that as well and blend the two answers (`lart_mini.pipeline.via_rest`):
-            less error onto posed targets, for about three times the time; a target at rest
-            is left to the plain path. Needs `target_faces`.
+            less error onto posed targets, for about three times the time (two and a half with
+            a `rest_driver`); a target at rest is left to the plain path. Needs `target_faces`.
         rigid: refine every output frame towards a surface made of the target's own patches,
             turned (`lart_mini.pipeline.rigid`, as rigid as possible): a smoother skin and
             less error, after the options above. Needs `target_faces`.
