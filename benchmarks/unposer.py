@@ -19,9 +19,9 @@ min on the 2-core EPYC). This script
    Writes `unposer.md`.
 
 The result (unposer.md): in one round the unposer gets nearer rest than lart_small (5.31
-against 6.79 x 1e-4 at 1,200 vertices), but its rounds do not compound, and its
-self-correction, miscalibrated by the fine-tune, makes it worse (u = 1: 16.03); lart_small in
-four self-corrected rounds reaches 2.35. Every unposer setting loses on the answers (the best
+against 6.79 x 1e-4 at 1,200 vertices), but it gains less from more rounds (3.22 at best, four
+rounds at u = 0.4), and its full self-correction, miscalibrated by the fine-tune, makes it worse
+(u = 1, one round: 16.03); lart_small in four self-corrected rounds reaches 2.35. Every unposer setting loses on the answers (the best
 1.057 of the package's), so the package keeps lart_small bringing the target to rest, and no
 unposer is shipped. Retrain one with `lart-mini train --config unpose_small --out
 runs/unpose_small --threads 2`.
