@@ -14,7 +14,7 @@ from lart_mini.meshes.validate import InputError
 
 
 def _rest_driver(choice: str, domain: str, via_rest: bool, shipped_model: bool, device=None):
-    """The model `--rest-driver` names for `--via-rest` (None: the model answers itself).
+    """(the model `--rest-driver` names for `--via-rest`, its name); (None, None): the model answers itself.
 
     auto: the domain's shipped rest driver (`via_rest.REST_DRIVER` for the human, a fine-tune of
     lart_small) where there is one, with the shipped model only (`shipped_model`: no --checkpoint
@@ -25,14 +25,14 @@ def _rest_driver(choice: str, domain: str, via_rest: bool, shipped_model: bool, 
     from lart_mini.pipeline.via_rest import REST_DRIVER
 
     if not via_rest or choice == "self":
-        return None
+        return None, None
     if choice == "auto":
-        path = CHECKPOINTS / f"{REST_DRIVER}.pt"
+        path, choice = CHECKPOINTS / f"{REST_DRIVER}.pt", REST_DRIVER
         if domain != "human" or not shipped_model or not path.is_file():
-            return None
+            return None, None
     else:
         path = checkpoint_path(choice)
-    return load_model(path, map_location=device)[0]
+    return load_model(path, map_location=device)[0], choice
 
 
 def generate(args) -> int:
@@ -102,8 +102,8 @@ def evaluate(args) -> int:
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
     model, payload = load_model(path, map_location=pick_device(args.device))
     body = domain_of(payload)
-    driver = _rest_driver(args.rest_driver, body, args.via_rest, args.checkpoint is None,
-                          next(model.parameters()).device)
+    driver, driver_name = _rest_driver(args.rest_driver, body, args.via_rest, args.checkpoint is None,
+                                       next(model.parameters()).device)
     if args.full:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
@@ -116,9 +116,6 @@ def evaluate(args) -> int:
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
                                  ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid)) if on]
-    from lart_mini.pipeline.via_rest import REST_DRIVER
-
-    driver_name = None if driver is None else REST_DRIVER if args.rest_driver == "auto" else args.rest_driver
     if driver is not None:
         how.append(f"answered by the rest driver {driver_name}")
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
@@ -272,7 +269,7 @@ def transfer(args) -> int:
                       self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
                       target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None,
                       rest_driver=_rest_driver(args.rest_driver, args.domain, args.via_rest,
-                                               args.checkpoint is None)).numpy()
+                                               args.checkpoint is None)[0]).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

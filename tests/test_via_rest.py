@@ -247,9 +247,10 @@ def test_the_shipped_rest_driver_errs_less_than_the_model_via_rest():
 def test_the_cli_takes_the_shipped_rest_driver_with_the_shipped_model_only():
     from lart_mini.commands import _rest_driver
 
-    assert _rest_driver("auto", "human", True, True) is not None
-    assert _rest_driver("auto", "human", True, False) is None  # your own --checkpoint answers itself
-    assert _rest_driver("self", "human", True, True) is None
-    assert _rest_driver("auto", "hand", True, True) is None  # the human's driver only
-    assert _rest_driver("auto", "human", False, True) is None  # only with --via-rest
-    assert _rest_driver(REST_DRIVER, "human", True, False) is not None  # named: taken with any model
+    driver, name = _rest_driver("auto", "human", True, True)
+    assert driver is not None and name == REST_DRIVER
+    assert _rest_driver("auto", "human", True, False) == (None, None)  # your own --checkpoint answers itself
+    assert _rest_driver("self", "human", True, True) == (None, None)
+    assert _rest_driver("auto", "hand", True, True) == (None, None)  # the human's driver only
+    assert _rest_driver("auto", "human", False, True) == (None, None)  # only with --via-rest
+    assert _rest_driver(REST_DRIVER, "human", True, False)[0] is not None  # named: taken with any model

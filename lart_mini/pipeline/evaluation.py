@@ -21,8 +21,7 @@ from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
 from .self_correct import SelfCorrected
-from .via_rest import (REST_DRIVER_ALPHA, REST_DRIVER_SHARE, SHARE, UNPOSE_ALPHA, answer_alpha, rest_body,
-                       via_rest as blend_via_rest)
+from .via_rest import UNPOSE_ALPHA, answer_setting, rest_body, via_rest as blend_via_rest
 
 
 def bootstrap_ci(values, resamples: int = 1000, level: float = 0.95, seed: int = 0) -> tuple[float, float]:
@@ -145,10 +144,9 @@ def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: b
     plain = MirrorAveraged(model) if mirror else model
     if rest_driver is not None:
         rest_driver.eval()
-        driver = MirrorAveraged(rest_driver) if mirror else rest_driver
-        final, top = SelfCorrected(driver, alpha=REST_DRIVER_ALPHA if self_correct else 0.0), REST_DRIVER_SHARE
-    else:
-        final, top = SelfCorrected(plain, alpha=answer_alpha(via_rest)) if self_correct else plain, SHARE
+    answerer = plain if rest_driver is None else MirrorAveraged(rest_driver) if mirror else rest_driver
+    alpha, top = answer_setting(self_correct, via_rest, rest_driver is not None)
+    final = SelfCorrected(answerer, alpha=alpha)  # alpha 0: the answerer itself
     if not via_rest:
         return lambda driving, target, refiners=None: final(driving, target)
     rest, unposer = rest_body(domain), SelfCorrected(plain, alpha=UNPOSE_ALPHA)

@@ -16,8 +16,7 @@ from .checkpoint import CHECKPOINTS, load_model, shipped
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
-from .via_rest import (REST_DRIVER_ALPHA, REST_DRIVER_SHARE, SHARE, UNPOSE_ALPHA, answer_alpha, rest_body,
-                       via_rest as blend_via_rest)
+from .via_rest import UNPOSE_ALPHA, answer_setting, rest_body, via_rest as blend_via_rest
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -198,10 +197,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
 
     # the target's own work (a factorisation, the rounds' map) once per target
     refiners = [RigidRefiner(t, target_faces) for t in target] if rigid or via_rest else None
-    if rest_driver is not None:
-        final, top = corrected(REST_DRIVER_ALPHA if self_correct else 0.0, answer_of(rest_driver)), REST_DRIVER_SHARE
-    else:
-        final, top = corrected(answer_alpha(via_rest)) if self_correct else answer, SHARE
+    alpha, top = answer_setting(self_correct, via_rest, rest_driver is not None)
+    final = corrected(alpha, answer if rest_driver is None else answer_of(rest_driver))  # alpha 0: the answer itself
     out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)),
                           unpose=corrected(UNPOSE_ALPHA), top=top, frames=frames)
            if via_rest else final(driving, target))

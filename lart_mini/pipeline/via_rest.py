@@ -80,9 +80,16 @@ REST_DRIVER_ALPHA = 0.0
 REST_DRIVER_SHARE = 1.0
 
 
-def answer_alpha(via: bool) -> float:
-    """The self-correction alpha of an answer: `ANSWER_ALPHA` when it is blended via rest, else self_correct.ALPHA."""
-    return ANSWER_ALPHA if via else ALPHA
+def answer_setting(self_correct: bool, via: bool, rest_driver: bool = False) -> tuple[float, float]:
+    """(alpha, top): the answers' self-correction alpha (0 without `self_correct`) and the estimate
+    at rest's top share, for `transfer` and `evaluate` alike.
+
+    A rest driver's answers take `REST_DRIVER_ALPHA` and `REST_DRIVER_SHARE`; the model's own
+    take `ANSWER_ALPHA` when they are blended via rest, else self_correct.ALPHA, and `SHARE`.
+    """
+    if rest_driver:
+        return (REST_DRIVER_ALPHA if self_correct else 0.0), REST_DRIVER_SHARE
+    return ((ANSWER_ALPHA if via else ALPHA) if self_correct else 0.0), SHARE
 
 
 @lru_cache(maxsize=None)
