@@ -72,6 +72,14 @@ def gain(rows: list[dict]) -> str:
     return f"{g.mean():+.2f} [{lo:+.2f}, {hi:+.2f}], {(g > 0).sum()} of {len(g)}"
 
 
+def summary_row(label: str, rows: list[dict]) -> str:
+    """Table row `| label | samples | before | chosen | gain | posed | at rest | normals |` of `paired_rows`
+    (PMD x 1e-4; posed targets and targets at rest before -> chosen; face normals, degrees)."""
+    return (f"| {label} | {len(rows)} | {mean(rows, 'before') * 1e4:.2f} | {mean(rows, 'chosen') * 1e4:.2f} "
+            f"| {gain(rows)} {target_kind_cells(rows, 'before', 'chosen')}"
+            f"| {mean(rows, 'normals_before'):.1f} -> {mean(rows, 'normals_chosen'):.1f} |")
+
+
 def mean(rows: list[dict], key) -> float:
     """The mean of one key of per-sample rows."""
     return float(np.mean([r[key] for r in rows]))

@@ -48,7 +48,7 @@ from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
 # beside this script
-from release_pairs import cost_rows, family_rows, gain, mean, paired_rows, target_kind_cells
+from release_pairs import cost_rows, family_rows, paired_rows, summary_row
 from via_rest_rounds import Parts, estimates
 
 MODELS = ("lart_small", "driver")
@@ -152,9 +152,7 @@ def release(candidate: str) -> None:
                                        ("seen", SMPL_SAMPLES, "smpl")):
         rows = release_rows(models, split, samples, resolution, chosen)
         label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
-        summary.append(f"| {label} | {samples} | {mean(rows, 'before') * 1e4:.2f} | {mean(rows, 'chosen') * 1e4:.2f} "
-                       f"| {gain(rows)} {target_kind_cells(rows, 'before', 'chosen')}"
-                       f"| {mean(rows, 'normals_before'):.1f} -> {mean(rows, 'normals_chosen'):.1f} |")
+        summary.append(summary_row(label, rows))
         if resolution == "small":
             families += family_rows(split, rows, ("before", "chosen"))
         print(summary[-1], flush=True)

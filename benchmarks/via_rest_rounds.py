@@ -45,7 +45,7 @@ from lart_mini.pipeline.self_correct import AnchorFrames, self_error
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
 # benchmarks/release_pairs.py, beside this script
-from release_pairs import body_pairs, cost_rows, family_rows, gain, mean, paired_rows, target_kind_cells
+from release_pairs import body_pairs, cost_rows, family_rows, paired_rows, summary_row
 
 ROUNDS = (1, 2, 3, 4)
 UNPOSER_ALPHAS = (0.4, 1.0, 1.5)
@@ -177,9 +177,7 @@ def release(names: list[str]) -> None:
         for split, samples, resolution in cases:
             rows = release_rows(model, domain, split, samples, resolution, chosen)
             label = f"{name} {split}" + (", 6,890-vertex target" if resolution == "smpl" else "")
-            summaries.append(f"| {label} | {samples} | {mean(rows, 'before') * 1e4:.2f} | {mean(rows, 'chosen') * 1e4:.2f} "
-                             f"| {gain(rows)} " + target_kind_cells(rows, "before", "chosen")
-                             + f"| {mean(rows, 'normals_before'):.1f} -> {mean(rows, 'normals_chosen'):.1f} |")
+            summaries.append(summary_row(label, rows))
             if resolution == "small":
                 families += family_rows(label, rows, ("before", "chosen"))
             print(summaries[-1], flush=True)
