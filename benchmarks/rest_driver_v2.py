@@ -74,10 +74,13 @@ BEFORE = {"human": "package", "quadruped": "plain"}
 MODEL = {"human": "lart_small", "quadruped": "quadruped_small"}
 
 
-def models(domain: str, candidate: str) -> dict:
+def models(domain: str, candidate: str, driver: str = REST_DRIVER) -> dict:
+    """The domain's shipped model, the candidate and, for the human, the package's rest driver `driver`
+    (a shipped name: once the candidate is shipped, the driver it was chosen against is retired as
+    rest_driver_small_v1, the choice file's "before_driver")."""
     out = {"model": load_model(shipped(MODEL[domain]))[0], "candidate": load_model(Path(candidate))[0]}
     if domain == "human":
-        out["driver"] = load_model(shipped(REST_DRIVER))[0]
+        out["driver"] = load_model(shipped(driver))[0]
     return out
 
 
@@ -163,7 +166,7 @@ def release(domain: str) -> None:
     start = time.time()
     c = json.loads(CHOICE.read_text())[domain]
     before, chosen = BEFORE[domain], c["chosen"]
-    loaded = models(domain, c["candidate"])
+    loaded = models(domain, c["candidate"], c.get("before_driver", REST_DRIVER))
     runs = [("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small")]
     if domain == "human":
         runs.append(("seen", SMPL_SAMPLES, "smpl"))

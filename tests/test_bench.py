@@ -9,7 +9,7 @@ from lart_mini import LART, LARTConfig
 from lart_mini.bench.experiments import memory_fit, run_bench
 from lart_mini.cli import main as cli
 from lart_mini.bench.flops import model_flops
-from lart_mini.bench.speed import layer_matmul_flops, transfer_matmul_flops
+from lart_mini.bench.speed import layer_matmul_flops
 from lart_mini.pipeline.inference import transfer
 
 
