@@ -142,8 +142,8 @@ def choose(domain: str, candidate: str) -> None:
     loaded = models(domain, candidate)
     names = list(SETTINGS[domain])
     resolutions = CHOICE_SAMPLES if domain == "human" else {"small": CHOICE_SAMPLES["small"]}
-    means = {res: {k: float(np.mean([r[k] for r in rows(domain, loaded, "seen", n, res, 1, names)])) for k in names}
-             for res, n in resolutions.items()}
+    got = {res: rows(domain, loaded, "seen", n, res, 1, names) for res, n in resolutions.items()}
+    means = {res: {k: float(np.mean([r[k] for r in got[res]])) for k in names} for res in got}
     before = BEFORE[domain]
     score = {k: float(np.mean([means[res][k] / means[res][before] for res in means])) for k in names}
     chosen = ("candidate" if score["candidate"] < 1 else "package") if domain == "human" else min(score, key=score.get)

@@ -71,7 +71,8 @@ UNPOSE_ALPHA = 1.0
 #: via_rest=True)`; without via rest, self_correct.ALPHA).
 ANSWER_ALPHA = 0.25
 #: The human's rest driver, lart_mini/checkpoints/<REST_DRIVER>.pt: lart_small fine-tuned on targets
-#: at rest only (configs/rest_driver_small.json). Given one, `transfer(via_rest=True, rest_driver=...)`
+#: at rest only, three times in a row (configs/rest_driver_small.json; benchmarks/rest_driver_v2.md:
+#: the later two bought seen samples 7% and cost unseen ones 3%). Given one, `transfer(via_rest=True, rest_driver=...)`
 #: has it give both answers, onto the target and onto its estimate at rest (the model still brings
 #: the target to rest), self-corrected at REST_DRIVER_ALPHA, the estimate's share up to
 #: REST_DRIVER_SHARE (benchmarks/rest_driver.md).
