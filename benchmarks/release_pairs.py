@@ -42,26 +42,44 @@ def body_pairs(model, name: str, smpl: bool = True, **how) -> list[tuple[str, di
 
 
 @torch.no_grad()
-def paired_rows(ds: TripletDataset, rest: torch.Tensor, answers, before, chosen) -> list[dict]:
-    """Per sample of `ds`: family, target kind ("at_rest"), no-motion PMD ("still"), and the PMD
-    and face-normal error of two settings ("before", "chosen", "normals_before", "normals_chosen").
+def setting_rows(ds: TripletDataset, answers, settings) -> list[dict]:
+    """Per sample of `ds`: family, target kind ("at_rest"), no-motion PMD ("still"), and for each
+    of `settings` its PMD (keyed by the setting) and face-normal error (f"normals {setting}", degrees).
 
-    `answers(driving (1, T, N1, 3), target (1, N2, 3), refine, rest, settings)` gives
-    {setting: the refined answer (T, N2, 3)} (`via_rest_rounds.py`, `rest_driver.py`).
+    `answers(tensors, settings)` gives {setting: the answer (T, N2, 3)}, `tensors` being the
+    sample's `TripletDataset.tensors` (driving (T, N1, 3), target (N2, 3), target_faces, ...).
     """
     rows = []
     for i in range(len(ds)):
         trip = ds.triplet(i)
         t = TripletDataset.tensors(trip)
-        d, tg, gt, faces = t["driving"][None], t["target"][None], t["ground_truth"], t["target_faces"]
-        got = answers(d, tg, RigidRefiner(tg[0], faces), rest, [before, chosen])
-        row = {"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],
-               "still": float(pmd(tg.expand_as(gt[None])[0], gt))}
-        for name, s in (("before", before), ("chosen", chosen)):
-            row[name] = float(pmd(got[s], gt))
-            row[f"normals_{name}"] = float(normal_error_deg(got[s], gt, faces).mean())
-        rows.append(row)
+        tg, gt, faces = t["target"], t["ground_truth"], t["target_faces"]
+        got = answers(t, settings)
+        rows.append({"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],
+                     "still": float(pmd(tg.expand_as(gt), gt)),
+                     **{s: float(pmd(got[s], gt)) for s in settings},
+                     **{f"normals {s}": float(normal_error_deg(got[s], gt, faces).mean()) for s in settings}})
     return rows
+
+
+def paired(rows: list[dict], before, chosen) -> list[dict]:
+    """`setting_rows` of two settings with their figures also under "before", "chosen",
+    "normals_before" and "normals_chosen" (what `gain`, `summary_row` and `family_rows` read)."""
+    return [{**r, "before": r[before], "chosen": r[chosen], "normals_before": r[f"normals {before}"],
+             "normals_chosen": r[f"normals {chosen}"]} for r in rows]
+
+
+def paired_rows(ds: TripletDataset, rest: torch.Tensor, answers, before, chosen) -> list[dict]:
+    """`paired` `setting_rows` of two settings whose answers are refined via rest.
+
+    `answers(driving (1, T, N1, 3), target (1, N2, 3), refine, rest, settings)` gives
+    {setting: the refined answer (T, N2, 3)} (`via_rest_rounds.py`, `rest_driver.py`); `refine`
+    is a RigidRefiner of the sample's target.
+    """
+    def run(t, settings):
+        tg = t["target"][None]
+        return answers(t["driving"][None], tg, RigidRefiner(tg[0], t["target_faces"]), rest, settings)
+    return paired(setting_rows(ds, run, [before, chosen]), before, chosen)
 
 
 def gain(rows: list[dict]) -> str:

@@ -48,13 +48,11 @@ import torch
 from data_gen.dataset import TripletConfig, TripletDataset
 from data_gen.domains import domain as domain_named
 from lart_mini.bench.transfer_speed import cpu_model
-from lart_mini.meshes.surface import normal_error_deg
-from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import load_model, shipped
 from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER, rest_body
 # beside this script
-from release_pairs import family_rows, summary_row
+from release_pairs import family_rows, paired, setting_rows, summary_row
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -85,39 +83,25 @@ def models(domain: str, candidate: str, driver: str = REST_DRIVER) -> dict:
 
 
 def answerer(domain: str, loaded: dict):
-    """answers(driving (1, T, N1, 3), target (1, N2, 3), refine, rest, settings) -> {setting: (T, N2, 3)},
-    each through the package's `transfer` (`refine` is unused: transfer builds its own from the faces)."""
+    """answers(tensors, settings) -> {setting: (T, N2, 3)} for `release_pairs.setting_rows`, each
+    through the package's `transfer` (which builds its own rigid refiner from the target's faces)."""
     scale, rest = domain_named(domain).scale, rest_body(domain)
 
-    def answers(d, tg, refine, _rest, wanted, faces=None):
+    def answers(t, wanted):
         out = {}
         for name in wanted:
             who, how = SETTINGS[domain][name]
-            out[name] = transfer(loaded["model"], d[0], tg[0], scale=scale, target_faces=faces, rest=rest,
-                                 rest_driver=loaded[who] if who else None, **how)
+            out[name] = transfer(loaded["model"], t["driving"], t["target"], scale=scale, target_faces=t["target_faces"],
+                                 rest=rest, rest_driver=loaded[who] if who else None, **how)
         return out
     return answers
 
 
-@torch.no_grad()
 def rows(domain: str, loaded: dict, split: str, samples: int, resolution: str, seed: int, wanted) -> list[dict]:
-    """Per sample: family, target kind ("at_rest"), no-motion PMD ("still"), each wanted setting's PMD
-    (its name) and face-normal error ("normals " + its name, degrees)."""
+    """`release_pairs.setting_rows` of the wanted settings on a split's first `samples` (seed `seed`)."""
     ds = TripletDataset(TripletConfig(split=split, frames=3, length=samples, seed=seed, domain=domain,
                                       target_resolution=resolution))
-    answers = answerer(domain, loaded)
-    out = []
-    for i in range(samples):
-        trip = ds.triplet(i)
-        t = TripletDataset.tensors(trip)
-        d, tg, gt = t["driving"][None], t["target"][None], t["ground_truth"]
-        got = answers(d, tg, None, None, wanted, faces=t["target_faces"])
-        out.append({"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],
-                    "still": float(pmd(tg.expand_as(gt[None])[0], gt)),
-                    **{name: float(pmd(x, gt)) for name, x in got.items()},
-                    **{f"normals {name}": float(normal_error_deg(x, gt, t["target_faces"]).mean())
-                       for name, x in got.items()}})
-    return out
+    return setting_rows(ds, answerer(domain, loaded), wanted)
 
 
 def record(domain: str, candidate: str, chosen: str, text: list[str]) -> None:
@@ -172,13 +156,11 @@ def release(domain: str) -> None:
         runs.append(("seen", SMPL_SAMPLES, "smpl"))
     summary, families = [], []
     for split, samples, resolution in runs:
-        got = rows(domain, loaded, split, samples, resolution, 0, [before, chosen])
-        paired = [{**r, "before": r[before], "chosen": r[chosen], "normals_before": r[f"normals {before}"],
-                   "normals_chosen": r[f"normals {chosen}"]} for r in got]
+        both = paired(rows(domain, loaded, split, samples, resolution, 0, [before, chosen]), before, chosen)
         label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
-        summary.append(summary_row(label, paired))
+        summary.append(summary_row(label, both))
         if resolution == "small":
-            families += family_rows(split, paired, ("before", "chosen"))
+            families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
     text = [f"## {domain}: release, {chosen} against {before}", "",
             f"`python benchmarks/rest_driver_v2.py --release {domain}`; {cpu_model()}, "
