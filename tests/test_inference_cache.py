@@ -9,7 +9,7 @@ import torch
 from helpers import TINY
 from lart_mini import LART, LARTConfig, transfer
 from lart_mini.network.losses import centre
-from lart_mini.pipeline.inference import window_starts, window_weights
+from lart_mini.pipeline.windows import window_starts, window_weights
 
 
 def _model(**kw):

@@ -17,6 +17,7 @@ from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
 from .via_rest import UNPOSE_ALPHA, answer_setting, rest_body, via_rest as blend_via_rest
+from .windows import window_starts, window_weights
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -58,28 +59,6 @@ def _check_window(model: LART, window: int) -> None:
         raise InputError(f"window must be a positive number of frames, got {window!r}")
     if model.config.temporal_embedding and window > model.config.max_frames:
         raise InputError(f"window must be at most the model's max_frames={model.config.max_frames}, got {window}")
-
-
-def window_starts(T: int, window: int, hop: int) -> list[int]:
-    """First frames of the windows `transfer` slides over T frames: every `hop`, the last flush with the end."""
-    starts = list(range(0, max(T - window, 0) + 1, hop))
-    if starts[-1] + window < T:
-        starts.append(T - window)  # a last window flush with the end
-    return starts
-
-
-def window_weights(T: int, s: int, e: int, overlap: int) -> torch.Tensor:
-    """Blend weights (e - s,) of window [s, e) of T frames: rising and falling ramps over the
-    `overlap` frames it shares with a neighbour, 1 elsewhere (`transfer` divides each frame's
-    blended code by its total weight, which also covers a last window flush with the end)."""
-    w = torch.ones(e - s)
-    if overlap:
-        ramp = torch.arange(1, overlap + 1, dtype=torch.float32) / (overlap + 1)
-        if s > 0:
-            w[:overlap] = ramp[: e - s]
-        if e < T:
-            w[-overlap:] = torch.minimum(w[-overlap:], ramp.flip(0))
-    return w
 
 
 @torch.no_grad()
