@@ -17,6 +17,9 @@ from lart_mini.pipeline.checkpoint import CheckpointError
 REST_DRIVER_HELP = ("with --via-rest, the model that answers onto the target and its estimate at rest: auto (with "
                     "the shipped model, the domain's shipped rest driver where it has one, the human's "
                     "rest_driver_small; else the model itself), self (the model itself), or a checkpoint")
+DRIVE_CORRECT_HELP = ("first transfer the driving motion onto the driving body itself (with the other options) and feed "
+                      "the model the motion plus a quarter of that answer's error, exaggerated where the model falls short: "
+                      "less error, twice the time")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--rigid", action="store_true",
                    help="score the answer refined as rigidly as possible towards the target's own surface")
     e.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)
+    e.add_argument("--drive-correct", action="store_true", help=DRIVE_CORRECT_HELP)
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -130,6 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--rigid", action="store_true",
                     help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
     tr.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)
+    tr.add_argument("--drive-correct", action="store_true", help=DRIVE_CORRECT_HELP)
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

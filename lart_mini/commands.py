@@ -108,14 +108,15 @@ def evaluate(args) -> int:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
                                     self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
-                                    rest_driver=driver)
+                                    rest_driver=driver, drive_correct=args.drive_correct)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
                                        mirror=args.mirror, self_correct=args.self_correct, via_rest=args.via_rest,
-                                       rigid=args.rigid, rest_driver=driver)
+                                       rigid=args.rigid, rest_driver=driver, drive_correct=args.drive_correct)
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
-                                 ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid)) if on]
+                                 ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid),
+                                 ("fed the driving-corrected motion", args.drive_correct)) if on]
     if driver is not None:
         how.append(f"answered by the rest driver {driver_name}")
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
@@ -124,7 +125,7 @@ def evaluate(args) -> int:
         Path(args.json).write_text(json.dumps({"checkpoint": str(path), "step": payload["step"],
                                                "mirror": args.mirror, "self_correct": args.self_correct,
                                                "via_rest": args.via_rest, "rigid": args.rigid,
-                                               "rest_driver": driver_name,
+                                               "rest_driver": driver_name, "drive_correct": args.drive_correct,
                                                **result}, indent=2))
     return 0
 
@@ -260,7 +261,7 @@ def transfer(args) -> int:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     if args.mirror:
         check_symmetric(args.domain)
-    driving, _ = _read_driving(args)
+    driving, driving_faces = _read_driving(args)
     target = load_mesh(args.target, args.up)
     from data_gen import domain
 
@@ -269,7 +270,8 @@ def transfer(args) -> int:
                       self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
                       target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None,
                       rest_driver=_rest_driver(args.rest_driver, args.domain, args.via_rest,
-                                               args.checkpoint is None)[0]).numpy()
+                                               args.checkpoint is None)[0],
+                      drive_correct=args.drive_correct, driving_faces=driving_faces).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

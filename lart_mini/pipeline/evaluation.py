@@ -17,6 +17,7 @@ from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.network.model import LART
+from .drive_correct import BETA, drive_corrected
 from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
@@ -59,7 +60,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human", mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-             rest_driver: LART | None = None) -> dict:
+             rest_driver: LART | None = None, drive_correct: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -79,6 +80,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             at rest (as `transfer`'s).
         rigid: score the answer refined as rigidly as possible towards the target's own
             surface (`lart_mini.pipeline.rigid`; after the others).
+        drive_correct: feed the model the driving sequence corrected by its error on the driving
+            body (`lart_mini.pipeline.drive_correct`, with every option above), as `transfer` does.
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -99,7 +102,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = _answering(model, mirror, self_correct, via_rest, domain, rest_driver)
+    run = _whole(_answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -112,14 +115,13 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             if window is None:
                 # faces differ per sample (re-indexed to each sample's shuffled vertex order)
                 refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
-                pred = run(driving, target, refiners)
-                if rigid:
-                    pred = torch.stack([refine(p) for refine, p in zip(refiners, pred)])
+                pred = run(driving, target, refiners, [it["driving_faces"] for it in items])
             else:  # one sample at a time: transfer takes one set of faces, and builds its refiner once
                 pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
                                              self_correct=self_correct, via_rest=via_rest, rigid=rigid,
                                              target_faces=it["target_faces"], rest=rest_body(domain),
-                                             rest_driver=rest_driver)
+                                             rest_driver=rest_driver, drive_correct=drive_correct,
+                                             driving_faces=it["driving_faces"])
                                     for d, tg, it in zip(driving, target, items)])
         for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
@@ -152,6 +154,24 @@ def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: b
     rest, unposer = rest_body(domain), SelfCorrected(plain, alpha=UNPOSE_ALPHA)
     return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=unposer,
                                                             top=top)
+
+
+def _whole(run, rigid: bool, drive_correct: bool):
+    """`_answering`'s run, rigidly refined with `rigid` and fed the corrected driving sequence with
+    `drive_correct`: (driving, target, refiners, driving faces (one (F1, 3) per sample)) -> answer."""
+    if run is None:
+        return None
+
+    def refined(driving, target, refiners):
+        pred = run(driving, target, refiners)
+        return torch.stack([refine(p) for refine, p in zip(refiners, pred)]) if rigid else pred
+
+    def whole(driving, target, refiners, driving_faces):
+        if drive_correct:  # the driving bodies are targets too, refined the same way
+            own = None if refiners is None else [RigidRefiner(d, f) for d, f in zip(driving[:, 0], driving_faces)]
+            driving = drive_corrected(refined, driving, own, BETA)
+        return refined(driving, target, refiners)
+    return whole
 
 
 def _groups(rows: list[dict], key: str, with_model: bool) -> dict:
@@ -194,7 +214,7 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
                     self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-                    rest_driver: LART | None = None) -> dict:
+                    rest_driver: LART | None = None, drive_correct: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
@@ -202,13 +222,13 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
     original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`, `via_rest`, `rigid`, `rest_driver`: as `evaluate`.
+    `self_correct`, `via_rest`, `rigid`, `rest_driver`, `drive_correct`: as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    run = _answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver)
+    run = _whole(_answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid, drive_correct)
     out = {}
     for variant in ("original", *variants):
         rows = []
@@ -216,9 +236,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
             trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
             it = TripletDataset.tensors(trip)
             refiners = [RigidRefiner(it["target"], it["target_faces"])] if rigid or via_rest else None
-            pred = None if model is None else run(it["driving"][None], it["target"][None], refiners)[0]
-            if rigid and pred is not None:
-                pred = refiners[0](pred)
+            pred = None if model is None else run(it["driving"][None], it["target"][None], refiners,
+                                                  [it["driving_faces"]])[0]
             rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                 keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **_summary(rows, model is not None)}
@@ -227,7 +246,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
                        smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
-                       via_rest: bool = False, rigid: bool = False, rest_driver: LART | None = None) -> dict:
+                       via_rest: bool = False, rigid: bool = False, rest_driver: LART | None = None,
+                       drive_correct: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
@@ -236,10 +256,10 @@ def release_evaluation(model: LART, domain: str = "human", samples: int = 128, b
     `self_correct`, `via_rest`, `rigid`: all of it for the model's mirror average
     (`lart_mini.pipeline.mirror`), self-corrected (`lart_mini.pipeline.self_correct`), blended
     via the target at rest (`lart_mini.pipeline.via_rest`), rigidly refined
-    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`: as `evaluate`.
+    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`, `drive_correct`: as `evaluate`.
     """
     how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid,
-           "rest_driver": rest_driver}
+           "rest_driver": rest_driver, "drive_correct": drive_correct}
     out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":

@@ -13,6 +13,7 @@ from lart_mini.network.cache import EncodedFrames
 from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
+from .drive_correct import BETA, drive_corrected
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
@@ -66,7 +67,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
              overlap: int = 1, frames_per_pass: int = 3, vertex_chunk: int = DECODE_CHUNK,
              scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False, target_faces=None,
-             rest: torch.Tensor | None = None, rest_driver: LART | None = None) -> torch.Tensor:
+             rest: torch.Tensor | None = None, rest_driver: LART | None = None, drive_correct: bool = False,
+             driving_faces=None) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -115,12 +117,20 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             and onto its estimate at rest (self-corrected at `via_rest.REST_DRIVER_ALPHA`
             with `self_correct`), the estimate's share rising to `via_rest.REST_DRIVER_SHARE`;
             `model` still brings the target to rest. Less error (benchmarks/rest_driver.md).
+        drive_correct: first transfer the driving sequence onto the driving body itself (its
+            first frame, with every option above), and feed the model the sequence plus a
+            share `drive_correct.BETA` of that answer's error (`lart_mini.pipeline.drive_correct`):
+            the motion exaggerated where the model falls short of it, for one more transfer
+            onto the driving body. With `via_rest` or `rigid` it needs `driving_faces`.
+        driving_faces: int array or LongTensor of shape (F1, 3), the driving mesh's triangles
+            (for `drive_correct` with `via_rest` or `rigid`).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
         on the target's bounding-box centre, in the target's units. A sequence of at most
         `window` frames gives exactly `model(driving, target)` (`MirrorAveraged(model)`
-        with `mirror`, `SelfCorrected(...)` of it with `self_correct`), blended `via_rest`, `rigid` refined.
+        with `mirror`, `SelfCorrected(...)` of it with `self_correct`), blended `via_rest`, `rigid` refined,
+        fed the corrected driving sequence with `drive_correct`.
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -143,6 +153,11 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             option = "rigid refinement" if rigid else "via_rest"
             raise InputError(f"{option} needs the target's triangles: pass target_faces=(F, 3) indices")
         target_faces = check_faces(target_faces, target.shape[1], "target_faces")
+    if drive_correct and (rigid or via_rest):  # the driving body is a target too, refined the same way
+        if driving_faces is None:
+            raise InputError("drive_correct with rigid refinement or via_rest needs the driving mesh's "
+                             "triangles: pass driving_faces=(F1, 3) indices")
+        driving_faces = check_faces(driving_faces, driving.shape[2], "driving_faces")
     if rest_driver is not None and not via_rest:
         raise InputError("rest_driver answers onto the target brought to rest: pass via_rest=True with it")
     if via_rest:
@@ -178,12 +193,17 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     refiners = [RigidRefiner(t, target_faces) for t in target] if rigid or via_rest else None
     alpha, top = answer_setting(self_correct, via_rest, rest_driver is not None)
     final = corrected(alpha, answer if rest_driver is None else answer_of(rest_driver))  # alpha 0: the answer itself
-    out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)),
-                          unpose=corrected(UNPOSE_ALPHA), top=top, frames=frames)
-           if via_rest else final(driving, target))
-    if rigid:
-        out = torch.stack([refine(o) for refine, o in zip(refiners, out)])
-    out = out / t_scale  # back in the target's own units
+
+    def whole(driving, target, refiners):  # the answer with every option, centred, in metres
+        out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)),
+                              unpose=corrected(UNPOSE_ALPHA), top=top, frames=frames)
+               if via_rest else final(driving, target))
+        return torch.stack([refine(o) for refine, o in zip(refiners, out)]) if rigid else out
+
+    if drive_correct:
+        own = [RigidRefiner(d, driving_faces) for d in driving[:, 0]] if rigid or via_rest else None
+        driving = drive_corrected(whole, driving, own, BETA)
+    out = whole(driving, target, refiners) / t_scale  # back in the target's own units
     return out[0] if single else out
 
 

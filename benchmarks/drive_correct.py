@@ -1,0 +1,147 @@
+"""Driving correction: the choice of its share, then the release figures.
+
+`lart_mini.pipeline.drive_correct`: the package's whole answer (self-corrected, via rest,
+rest_driver_small answering, rigidly refined) is first computed onto the driving body itself
+(its first frame); the driving sequence plus a share beta of that answer's error is what
+the model is then fed. Every score below is the package's own `transfer`.
+
+The choice, by a rule written here before its run ended, on seen samples that are not the
+release's (seed 1): beta of 0 (the package's setting), 0.25, 0.5 and 0.75; the mean over
+1,200 (128 samples) and 6,890 (24) target vertices of PMD relative to beta 0; the lowest
+wins, and beta 0 stays unless another is below 1 (`--choose`). The error onto the driving
+body is computed once per sample and shared by every beta.
+
+`--release` then reports the choice against beta 0 on the release evaluation's samples
+(seed 0, 128 per split, and 32 onto the 6,890-vertex target): PMD, the paired gain with its
+95% bootstrap interval, posed targets and targets at rest, face normals, each family's ratio
+to no motion, through `transfer(drive_correct=True)` (whose share is `drive_correct.BETA`).
+The unseen split and the release figures are reported, never chosen on.
+
+Run: python benchmarks/drive_correct.py --choose, then --release
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from data_gen.dataset import TripletConfig, TripletDataset
+from lart_mini.bench.transfer_speed import cpu_model
+from lart_mini.pipeline.drive_correct import BETA, drive_error
+from lart_mini.pipeline.inference import load_pretrained, transfer
+from lart_mini.pipeline.via_rest import REST_DRIVER
+# beside this script
+from release_pairs import family_rows, paired, setting_rows, summary_row
+
+CHOICE_SAMPLES = {"small": 128, "smpl": 24}
+RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
+BETAS = (0.0, 0.25, 0.5, 0.75)
+OUT = Path(__file__).with_suffix(".md")
+CHOICE = Path(__file__).with_suffix(".json")
+#: the package's best setting (README): via rest with the rest driver answering, rigidly refined
+FULL = {"self_correct": True, "via_rest": True, "rigid": True}
+
+
+def label(beta: float) -> str:
+    return f"beta {beta:g}"
+
+
+def answerer(model, driver):
+    """answers(tensors, settings) -> {setting: (T, N2, 3)} for `release_pairs.setting_rows`: "beta b"
+    feeds `transfer` the driving sequence plus b times its error onto the driving body, computed once;
+    "drive_correct" is `transfer(drive_correct=True)` itself."""
+    def answers(t, wanted):
+        d, tg = t["driving"], t["target"]
+
+        def run(driving, target, faces):  # the package's whole answer, batch of one
+            return transfer(model, driving, target, target_faces=faces, rest_driver=driver, **FULL)
+
+        error = None
+        out = {}
+        for name in wanted:
+            if name == "drive_correct":
+                out[name] = transfer(model, d, tg, target_faces=t["target_faces"], rest_driver=driver,
+                                     drive_correct=True, driving_faces=t["driving_faces"], **FULL)
+                continue
+            beta = float(name.split()[1])
+            if beta and error is None:
+                error = drive_error(lambda dr, tr, _: run(dr[0], tr[0], t["driving_faces"])[None], d[None])[0]
+            out[name] = run(d if beta == 0 else d + beta * error, tg, t["target_faces"])
+        return out
+    return answers
+
+
+def rows(loaded, split: str, samples: int, resolution: str, seed: int, wanted) -> list[dict]:
+    ds = TripletDataset(TripletConfig(split=split, frames=3, length=samples, seed=seed, target_resolution=resolution))
+    return setting_rows(ds, answerer(*loaded), wanted)
+
+
+def choose() -> None:
+    torch.set_num_threads(2)
+    start = time.time()
+    loaded = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+    names = [label(b) for b in BETAS]
+    got = {res: rows(loaded, "seen", n, res, 1, names) for res, n in CHOICE_SAMPLES.items()}
+    means = {res: {k: float(np.mean([r[k] for r in got[res]])) for k in names} for res in got}
+    before = label(0)
+    score = {k: float(np.mean([means[res][k] / means[res][before] for res in means])) for k in names}
+    best = min(score, key=score.get)
+    chosen = best if score[best] < 1 else before
+    cols = " | ".join(f"PMD at {'1,200' if res == 'small' else '6,890'}" for res in means)
+    normals = {res: {k: float(np.mean([r[f'normals {k}'] for r in got[res]])) for k in names} for res in got}
+    lines = [f"| {k} | " + " | ".join(f"{means[res][k] * 1e4:.3f} ({normals[res][k]:.1f} deg)" for res in means)
+             + f" | {score[k]:.3f}{' (chosen)' if k == chosen else ''} |" for k in names]
+    text = ["# Driving correction: its share, then the release figures", "",
+            "`benchmarks/drive_correct.py` (its docstring states the rule). PMD x 1e-4.", "",
+            "## The choice", "",
+            f"`python benchmarks/drive_correct.py --choose`; torch {torch.__version__}, {torch.get_num_threads()} "
+            f"threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min. The human's seen split, samples of seed 1 "
+            "(not the release's): " + ", ".join(f"{n} at {'1,200' if res == 'small' else '6,890'} target vertices"
+                                                for res, n in CHOICE_SAMPLES.items())
+            + ". Relative: PMD over beta 0 (the package's setting), mean over the resolutions; face-normal "
+            "error in brackets.", "",
+            f"| setting | {cols} | relative |", "|---" * (len(means) + 2) + "|", *lines, ""]
+    CHOICE.write_text(json.dumps({"chosen": chosen, "score": score, "means": means}, indent=1) + "\n")
+    OUT.write_text("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+def release() -> None:
+    torch.set_num_threads(2)
+    start = time.time()
+    chosen = json.loads(CHOICE.read_text())["chosen"]
+    if chosen == label(0):
+        print("the choice was beta 0: nothing to release")
+        return
+    if float(chosen.split()[1]) != BETA:
+        raise SystemExit(f"the choice is {chosen}, drive_correct.BETA is {BETA}: set it first")
+    loaded = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+    before, after = label(0), "drive_correct"
+    summary, families = [], []
+    for split, samples, resolution in (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"),
+                                       ("seen", SMPL_SAMPLES, "smpl")):
+        both = paired(rows(loaded, split, samples, resolution, 0, [before, after]), before, after)
+        name = split + (", 6,890-vertex target" if resolution == "smpl" else "")
+        summary.append(summary_row(name, both))
+        if resolution == "small":
+            families += family_rows(split, both, ("before", "chosen"))
+        print(summary[-1], flush=True)
+    text = ["## Release: driving correction against the package's setting", "",
+            f"`python benchmarks/drive_correct.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+            f"The release evaluation's samples (seed 0); before: the package's setting, choice: the same with "
+            f"`drive_correct=True` (beta {BETA:g}). Gain: before - choice, its 95% bootstrap interval, samples better.", "",
+            "| split | samples | before | choice | gain | posed | at rest | normals (deg) |",
+            "|---|---|---|---|---|---|---|---|",
+            *summary, "", "| family | samples | before / no motion | choice / no motion |", "|---|---|---|---|",
+            *families, ""]
+    with OUT.open("a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+if __name__ == "__main__":
+    {"--choose": choose, "--release": release}[sys.argv[1]]()
