@@ -17,7 +17,17 @@ body is computed once per sample and shared by every beta.
 to no motion, through `transfer(drive_correct=True)` (whose share is `drive_correct.BETA`).
 The unseen split and the release figures are reported, never chosen on.
 
-Run: python benchmarks/drive_correct.py --choose, then --release
+`--bodies` scores the bodies that are not the template's own (`evaluate_bodies`, 32 seen samples
+each) with the correction; `--cost` times it (30 SMPL-sized driving frames onto the 6,890- and
+28,000-vertex targets, plain, the package's setting and the same corrected, in turns). `--domain
+quadruped|hand` asks the same question of the other domains with their plain transfer (their best:
+benchmarks/rigid_other_domains.md, the quadruped's rest driver lost): beta 0 against
+`drive_correct.BETA` on 128 seed-1 seen samples (the rule: the correction is recommended for the
+domain if its PMD there is below beta 0's), then, reported either way, the release evaluation's
+samples (seed 0, 128 per split) with each family's ratio to no motion.
+
+Run: python benchmarks/drive_correct.py --choose, then --release, --bodies, --cost,
+     --domain quadruped, --domain hand
 """
 from __future__ import annotations
 
@@ -143,5 +153,106 @@ def release() -> None:
     print("\n".join(text))
 
 
+def bodies() -> None:
+    from lart_mini.pipeline.evaluation import evaluate_bodies
+
+    torch.set_num_threads(2)
+    start = time.time()
+    model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+    got = evaluate_bodies(model, samples=32, rest_driver=driver, drive_correct=True, **FULL)
+    lines = [f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}] "
+             f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {r['normal_error_deg']:.1f} |" for name, r in got.items()]
+    sub = got["subdivided_extremities"]["pmd"] / got["original"]["pmd"] if "subdivided_extremities" in got else None
+    text = ["## Bodies that are not the template's own, driving-corrected", "",
+            f"`python benchmarks/drive_correct.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+            "`evaluate_bodies` (32 seen samples each, seed 0), the package's setting with `drive_correct=True`; "
+            "the same without it: benchmarks/rest_driver_v2.md.", "",
+            "| body | samples | PMD x 1e-4 [95% CI] | of no motion | normals (deg) |", "|---|---|---|---|---|", *lines, ""]
+    if sub is not None:
+        text.insert(-1, f"\nLocally subdivided / original: {sub:.3f}.")
+    with OUT.open("a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+def cost() -> None:
+    from data_gen.dataset import make_triplet
+
+    torch.set_num_threads(2)
+    model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+    lines = []
+    for resolution in ("smpl", "detailed"):
+        s = make_triplet(TripletConfig(split="seen", frames=30, driving_resolution="smpl",
+                                       target_resolution=resolution), 0)
+        d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
+        settings = {"plain": {}, "package": {**FULL, "target_faces": s.target_faces, "rest_driver": driver},
+                    "corrected": {**FULL, "target_faces": s.target_faces, "rest_driver": driver, "drive_correct": True,
+                                  "driving_faces": s.driving_faces}}
+        for how in settings.values():
+            transfer(model, d[:3], t, **how)  # warm-up
+        times = {k: [] for k in settings}
+        for _ in range(3):
+            for k, how in settings.items():
+                begin = time.perf_counter()
+                transfer(model, d, t, **how)
+                times[k].append((time.perf_counter() - begin) * 1000 / len(d))
+        ms = {k: float(np.median(v)) for k, v in times.items()}
+        lines.append(f"| {t.shape[0]:,} | {ms['plain']:.1f} | {ms['package']:.1f} | {ms['corrected']:.1f} "
+                     f"| x{ms['corrected'] / ms['package']:.2f} | x{ms['corrected'] / ms['plain']:.2f} |")
+        print(lines[-1], flush=True)
+    text = ["## What it costs", "",
+            f"`python benchmarks/drive_correct.py --cost`; torch {torch.__version__}, 2 threads, {cpu_model()}. "
+            "ms per output frame of `transfer`, 30 SMPL-sized (6,890-vertex) driving frames onto a posed target "
+            "(the seen split's sample 0), the three settings timed in turns, medians of 3 rounds.", "",
+            "| N2 | plain | package's setting | driving-corrected | of the package's | of plain |",
+            "|---|---|---|---|---|---|", *lines, ""]
+    with OUT.open("a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+def other_domain(name: str) -> None:
+    from data_gen.domains import domain as domain_named
+
+    torch.set_num_threads(2)
+    start = time.time()
+    model, scale = load_pretrained(f"{name}_small"), domain_named(name).scale
+
+    def answers(t, wanted):
+        out = {}
+        for setting in wanted:
+            on = setting == "drive_correct"
+            out[setting] = transfer(model, t["driving"], t["target"], scale=scale, drive_correct=on)
+        return out
+
+    def scored(split, seed):
+        ds = TripletDataset(TripletConfig(split=split, frames=3, length=RELEASE_SAMPLES, seed=seed, domain=name))
+        return paired(setting_rows(ds, answers, ["plain", "drive_correct"]), "plain", "drive_correct")
+
+    choice = scored("seen", 1)
+    ratio = float(np.mean([r["chosen"] for r in choice]) / np.mean([r["before"] for r in choice]))
+    summary, families = [summary_row("seen, seed 1 (the choice)", choice)], []
+    for split in ("seen", "unseen"):
+        both = scored(split, 0)
+        summary.append(summary_row(split, both))
+        families += family_rows(split, both, ("before", "chosen"))
+        print(summary[-1], flush=True)
+    text = [f"## The {name}: plain transfer, driving-corrected", "",
+            f"`python benchmarks/drive_correct.py --domain {name}`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+            f"{name}_small, plain against `drive_correct=True` (beta {BETA:g}). The choice: seed-1 seen samples, "
+            f"driving-corrected / plain = {ratio:.3f}: {'recommended' if ratio < 1 else 'not recommended'} for the {name}. "
+            "Then the release evaluation's samples (seed 0). Gain: plain - corrected, its 95% bootstrap interval, "
+            "samples better.", "",
+            "| split | samples | plain | corrected | gain | posed | at rest | normals (deg) |",
+            "|---|---|---|---|---|---|---|---|", *summary, "",
+            "| family | samples | plain / no motion | corrected / no motion |", "|---|---|---|---|", *families, ""]
+    with OUT.open("a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
 if __name__ == "__main__":
-    {"--choose": choose, "--release": release}[sys.argv[1]]()
+    if sys.argv[1] == "--domain":
+        other_domain(sys.argv[2])
+    else:
+        {"--choose": choose, "--release": release, "--bodies": bodies, "--cost": cost}[sys.argv[1]]()

@@ -56,10 +56,11 @@ def drive_error(answer, driving: torch.Tensor, refiners=None) -> torch.Tensor:
 
 
 def drive_corrected(answer, driving: torch.Tensor, refiners=None, beta: float = BETA) -> torch.Tensor:
-    """The driving sequence with a share `beta` of its `drive_error` added: (B, T, N1, 3), metres.
+    """The driving sequence with a share `beta` of its `drive_error` added: (B, T, N1, 3), metres,
+    each frame centred on its bounding-box centre again (the model's inputs always are).
 
     beta 0 gives `driving` unchanged (and runs nothing).
     """
     if beta == 0:
         return driving
-    return driving + beta * drive_error(answer, driving, refiners)
+    return centre(driving + beta * drive_error(answer, driving, refiners))
