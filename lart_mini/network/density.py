@@ -17,6 +17,8 @@ Glossary: N vertices, k neighbours.
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import torch
 from scipy.spatial import cKDTree
@@ -42,13 +44,24 @@ def surface_weights(xyz: torch.Tensor, k: int = NEIGHBOURS) -> torch.Tensor:
     k = min(k, N - 1)
     if k < 1:
         return torch.ones(*lead, N, 1, dtype=xyz.dtype, device=xyz.device)
-    # A k-d tree on the CPU: O(N log N) and ~2 ms for 7,000 points, where torch's all-pairs
-    # distances would be O(N^2) (47 M pairs at SMPL size); the weights need no gradient.
+    # A k-d tree on the CPU: O(N log N), where torch's all-pairs distances would be O(N^2)
+    # (47 M pairs at SMPL size); the weights need no gradient.
     points = xyz.detach().reshape(-1, N, 3).cpu().double().numpy()
-    out = np.empty(points.shape[:2])
-    for i, p in enumerate(points):
-        dist, _ = cKDTree(p).query(p, k=k + 1, workers=torch.get_num_threads())  # column 0 is the point itself
-        out[i] = np.square(dist[:, 1:]).mean(axis=1)
+    threads = torch.get_num_threads()
+
+    def spacing(p: np.ndarray, workers: int) -> np.ndarray:  # (N,): mean squared distance to the k nearest
+        dist, _ = cKDTree(p).query(p, k=k + 1, workers=workers)  # column 0 is the point itself
+        return np.square(dist[:, 1:]).mean(axis=1)
+
+    if len(points) == 1 or threads == 1:
+        out = np.stack([spacing(p, threads) for p in points])
+    else:
+        # One mesh per thread, each queried by one worker: the tree's build is serial, and
+        # SciPy splits a query of a few thousand points poorly (9 SMPL-sized frames, 2-core
+        # EPYC: 8.5 ms a frame with both workers on each mesh, 5.6 this way). The distances
+        # are exact, so the weights are the same whichever thread computes them.
+        with ThreadPoolExecutor(min(threads, len(points))) as pool:
+            out = np.stack(list(pool.map(spacing, points, [1] * len(points))))
     # Coincident points (spacing 0) would get no weight at all: floor at a tiny share.
     out = np.maximum(out, 1e-12 * out.max(axis=1, keepdims=True) + 1e-30)
     out /= out.sum(axis=1, keepdims=True)
