@@ -26,8 +26,13 @@ benchmarks/rigid_other_domains.md, the quadruped's rest driver lost): beta 0 aga
 domain if its PMD there is below beta 0's), then, reported either way, the release evaluation's
 samples (seed 0, 128 per split) with each family's ratio to no motion.
 
+`--domain quadruped --via-rest` puts the correction on top of via rest (self-corrected, the answer
+not refined) instead: on 64 seed-1 seen samples of the quadruped (a first look, by the same rule:
+the lowest seen PMD) plain 3.541, via rest rigidly refined 3.623, the same driving-corrected 3.616,
+via rest unrefined and driving-corrected 3.489.
+
 Run: python benchmarks/drive_correct.py --choose, then --release, --bodies, --cost,
-     --domain quadruped, --domain hand
+     --domain quadruped, --domain hand, --domain quadruped --via-rest
 """
 from __future__ import annotations
 
@@ -211,18 +216,23 @@ def cost() -> None:
     print("\n".join(text))
 
 
-def other_domain(name: str) -> None:
+def other_domain(name: str, via: bool = False) -> None:
     from data_gen.domains import domain as domain_named
+    from lart_mini.pipeline.via_rest import rest_body
 
     torch.set_num_threads(2)
     start = time.time()
     model, scale = load_pretrained(f"{name}_small"), domain_named(name).scale
+    # --via-rest: the corrected setting brings the target to rest first as well (self-corrected,
+    # the answer not refined: the quadruped's best via rest, benchmarks/rest_driver_v2.md)
+    how = {"self_correct": True, "via_rest": True, "rest": rest_body(name)} if via else {}
 
     def answers(t, wanted):
         out = {}
         for setting in wanted:
             on = setting == "drive_correct"
-            out[setting] = transfer(model, t["driving"], t["target"], scale=scale, drive_correct=on)
+            extra = {**how, "target_faces": t["target_faces"], "driving_faces": t["driving_faces"]} if on and via else {}
+            out[setting] = transfer(model, t["driving"], t["target"], scale=scale, drive_correct=on, **extra)
         return out
 
     def scored(split, seed):
@@ -237,9 +247,11 @@ def other_domain(name: str) -> None:
         summary.append(summary_row(split, both))
         families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
-    text = [f"## The {name}: plain transfer, driving-corrected", "",
-            f"`python benchmarks/drive_correct.py --domain {name}`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
-            f"{name}_small, plain against `drive_correct=True` (beta {BETA:g}). The choice: seed-1 seen samples, "
+    setting = "via rest (self-corrected, not refined), driving-corrected" if via else "driving-corrected"
+    text = [f"## The {name}: plain transfer against {setting}", "",
+            f"`python benchmarks/drive_correct.py --domain {name}{' --via-rest' if via else ''}`; {cpu_model()}, "
+            f"{(time.time() - start) / 60:.1f} min. "
+            f"{name}_small, plain against {setting} (beta {BETA:g}). The choice: seed-1 seen samples, "
             f"driving-corrected / plain = {ratio:.3f}: {'recommended' if ratio < 1 else 'not recommended'} for the {name}. "
             "Then the release evaluation's samples (seed 0). Gain: plain - corrected, its 95% bootstrap interval, "
             "samples better.", "",
@@ -253,6 +265,6 @@ def other_domain(name: str) -> None:
 
 if __name__ == "__main__":
     if sys.argv[1] == "--domain":
-        other_domain(sys.argv[2])
+        other_domain(sys.argv[2], "--via-rest" in sys.argv[3:])
     else:
         {"--choose": choose, "--release": release, "--bodies": bodies, "--cost": cost}[sys.argv[1]]()
