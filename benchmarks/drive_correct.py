@@ -29,7 +29,7 @@ samples (seed 0, 128 per split) with each family's ratio to no motion.
 `--domain quadruped --via-rest` puts the correction on top of via rest (self-corrected, the answer
 not refined) instead: on 64 seed-1 seen samples of the quadruped (a first look, by the same rule:
 the lowest seen PMD) plain 3.541, via rest rigidly refined 3.623, the same driving-corrected 3.616,
-via rest unrefined and driving-corrected 3.489.
+via rest unrefined and driving-corrected 3.489 (`drive_correct_looks.py`).
 
 Run: python benchmarks/drive_correct.py --choose, then --release, --bodies, --cost,
      --domain quadruped, --domain hand, --domain quadruped --via-rest
