@@ -33,6 +33,8 @@ import torch
 
 from lart_mini.network.losses import centre
 
+from .rigid import RigidRefiner
+
 #: Share of the driving body's self-transfer error added to the driving sequence (benchmarks/drive_correct.md).
 BETA = 0.25
 
@@ -55,12 +57,18 @@ def drive_error(answer, driving: torch.Tensor, refiners=None) -> torch.Tensor:
     return centre(driving) - centre(own)
 
 
-def drive_corrected(answer, driving: torch.Tensor, refiners=None, beta: float = BETA) -> torch.Tensor:
+def drive_corrected(answer, driving: torch.Tensor, faces=None, beta: float = BETA) -> torch.Tensor:
     """The driving sequence with a share `beta` of its `drive_error` added: (B, T, N1, 3), metres,
     each frame centred on its bounding-box centre again (the model's inputs always are).
 
-    beta 0 gives `driving` unchanged (and runs nothing).
+    Args:
+        answer, driving: as `drive_error`.
+        faces: for an answer that refines (via rest, rigid), the driving mesh's triangles, one
+            (F1, 3) per batch element: each driving body's `RigidRefiner` is built on its first
+            frame from them. None: `answer` is given no refiners.
+        beta: the share; 0 gives `driving` unchanged (and runs nothing).
     """
     if beta == 0:
         return driving
+    refiners = None if faces is None else [RigidRefiner(d, f) for d, f in zip(driving[:, 0], faces)]
     return centre(driving + beta * drive_error(answer, driving, refiners))

@@ -17,7 +17,7 @@ from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.network.model import LART
-from .drive_correct import BETA, drive_corrected
+from .drive_correct import drive_corrected
 from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
@@ -168,8 +168,7 @@ def _whole(run, rigid: bool, drive_correct: bool):
 
     def whole(driving, target, refiners, driving_faces):
         if drive_correct:  # the driving bodies are targets too, refined the same way
-            own = None if refiners is None else [RigidRefiner(d, f) for d, f in zip(driving[:, 0], driving_faces)]
-            driving = drive_corrected(refined, driving, own, BETA)
+            driving = drive_corrected(refined, driving, None if refiners is None else driving_faces)
         return refined(driving, target, refiners)
     return whole
 

@@ -13,7 +13,7 @@ from lart_mini.network.cache import EncodedFrames
 from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
-from .drive_correct import BETA, drive_corrected
+from .drive_correct import drive_corrected
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
@@ -200,9 +200,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
                if via_rest else final(driving, target))
         return torch.stack([refine(o) for refine, o in zip(refiners, out)]) if rigid else out
 
-    if drive_correct:
-        own = [RigidRefiner(d, driving_faces) for d in driving[:, 0]] if rigid or via_rest else None
-        driving = drive_corrected(whole, driving, own, BETA)
+    if drive_correct:  # the driving body is a target too, refined the same way
+        driving = drive_corrected(whole, driving, [driving_faces] * len(driving) if rigid or via_rest else None)
     out = whole(driving, target, refiners) / t_scale  # back in the target's own units
     return out[0] if single else out
 
