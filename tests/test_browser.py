@@ -1,8 +1,10 @@
 """The widget notebooks in a real browser: JupyterLab on localhost, Debian's Chromium, Playwright.
 
-For each notebook that shows a sequence player: run all cells in JupyterLab, then check
-that no widget model failed to load, that the 3-D canvas shows a mesh, and that moving the
-frame slider changes the rendered frame. WebGL runs on SwiftShader (no GPU); the renderer
+For each notebook that shows a sequence player: run its cells in JupyterLab up to and
+including the first player's, then check that no widget model failed to load, that the 3-D
+canvas shows a mesh, and that moving the frame slider changes the rendered frame. The cells
+after it are left to nbval, which executes every cell of every notebook: running them here
+too doubled notebook 09's minutes of CI and checked nothing about the front end. WebGL runs on SwiftShader (no GPU); the renderer
 string is asserted so a Chromium without that fallback fails loudly.
 
 Skipped where Chromium or Playwright is missing, unless LART_REQUIRE_BROWSER=1 (CI sets it),
@@ -30,13 +32,15 @@ ROOT = Path(__file__).resolve().parents[1]
 SHOTS = ROOT / "screenshots"
 
 
+def _first_player_cell(notebook: Path):
+    """Index among all cells of the first code cell that makes a sequence player, or None."""
+    cells = json.loads(notebook.read_text())["cells"]
+    return next((i for i, c in enumerate(cells)
+                 if c["cell_type"] == "code" and "sequence_player" in "".join(c["source"])), None)
+
+
 def _widget_notebooks():
-    found = []
-    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
-        cells = json.loads(nb.read_text())["cells"]
-        if any("sequence_player" in "".join(c["source"]) for c in cells if c["cell_type"] == "code"):
-            found.append(nb)
-    return found
+    return [nb for nb in sorted((ROOT / "notebooks").glob("*.ipynb")) if _first_player_cell(nb) is not None]
 
 
 def _free_port() -> int:
@@ -108,10 +112,10 @@ def browser():
         b.close()
 
 
-def _wait(page, js: str, timeout_s: float, what: str):
+def _wait(page, js: str, timeout_s: float, what: str, arg=None):
     deadline = time.time() + timeout_s
     while time.time() < deadline:
-        if page.evaluate(js):
+        if page.evaluate(js, arg):
             return
         time.sleep(0.5)
     raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
@@ -120,10 +124,20 @@ def _wait(page, js: str, timeout_s: float, what: str):
 KERNEL_IDLE = """() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
   const k = w && w.sessionContext && w.sessionContext.session && w.sessionContext.session.kernel;
   return !!k && k.connectionStatus === 'connected' && k.status === 'idle'; }"""
-ALL_RAN = """() => { const w = window.jupyterapp.shell.currentWidget;
-  const cells = w.content.widgets.filter(c => c.model.type === 'code' && c.model.sharedModel.source.trim());
+# Every non-empty code cell up to index `last` has run (its saved count was cleared first, so
+# a count means this kernel ran it) and the kernel is idle.
+RAN_THROUGH = """(last) => { const w = window.jupyterapp.shell.currentWidget;
+  const cells = w.content.widgets.slice(0, last + 1)
+    .filter(c => c.model.type === 'code' && c.model.sharedModel.source.trim());
   const k = w.sessionContext.session.kernel;
   return k.status === 'idle' && cells.every(c => c.model.executionCount !== null); }"""
+# Clear the saved outputs and counts, then run the cells up to `last`: with the cell after it
+# active, run-all-above runs exactly those (run-all where `last` is the final cell).
+RUN_THROUGH = """async (last) => { const app = window.jupyterapp, nb = app.shell.currentWidget.content;
+  await app.commands.execute('notebook:clear-all-cell-outputs');
+  if (last + 1 < nb.widgets.length) { nb.activeCellIndex = last + 1;
+    await app.commands.execute('notebook:run-all-above'); }
+  else { await app.commands.execute('notebook:run-all-cells'); } }"""
 # The first box that holds both a 3-D canvas and a slider: a sequence player. Look only in
 # the notebook being tested: JupyterLab restores earlier tabs, hidden but still in the DOM.
 PLAYER = """() => { const nb = window.jupyterapp.shell.currentWidget.node;
@@ -155,8 +169,9 @@ def _open_and_run(browser, base, token, notebook):
         return ext ? gl.getParameter(ext.UNMASKED_RENDERER_WEBGL) : String(gl); }""")
     assert "SwiftShader" in renderer, f"WebGL is not on SwiftShader here: {renderer}"
     _wait(page, KERNEL_IDLE, 120, "a connected, idle kernel")
-    page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
-    _wait(page, ALL_RAN, 240, "every cell to run")
+    last = _first_player_cell(notebook)
+    page.evaluate(RUN_THROUGH, last)
+    _wait(page, RAN_THROUGH, 240, f"the cells up to the first player's (cell {last}) to run", last)
     return page, console
 
 
