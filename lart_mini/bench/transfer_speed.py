@@ -111,7 +111,7 @@ def run(out: Path, frames: int = 9, repeats: int = 2, sizes=SIZES, reference: in
 
 
 def stage_times(model: LART, driving: torch.Tensor, target: torch.Tensor, rounds: int) -> dict:
-    """ms per output frame of `transfer`'s stages, as `inference._transfer_centred` runs them (medians of `rounds`).
+    """ms per output frame of `transfer`'s stages, as `windows.transfer_encoded` runs them (medians of `rounds`).
 
     "driving frames": each frame's encoding (`LART.encode_frames`, `ENCODE_FRAMES` at a
     time), of which "surface weights" (the k-d tree spacing, `density.surface_weights`) and
@@ -124,7 +124,8 @@ def stage_times(model: LART, driving: torch.Tensor, target: torch.Tensor, rounds
         driving: (T, N1, 3), target: (N2, 3), metres, as `transfer` takes them.
     """
     from lart_mini.network.losses import centre
-    from lart_mini.pipeline.inference import DECODE_CHUNK, ENCODE_FRAMES
+    from lart_mini.pipeline.inference import DECODE_CHUNK
+    from lart_mini.pipeline.windows import ENCODE_FRAMES
 
     drv, tgt = centre(driving[None]), centre(target[None])
     T, per, chunk = drv.shape[1], 3, DECODE_CHUNK

@@ -18,7 +18,7 @@ from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
 from .via_rest import UNPOSE_ALPHA, answer_setting, rest_body, via_rest as blend_via_rest
-from .windows import window_starts, window_weights
+from .windows import encode_driving, transfer_encoded
 
 PRETRAINED = "lart_small.pt"
 #: Target vertices encoded, attended and decoded at a time by `transfer`: 3 frames x 1,024
@@ -27,11 +27,6 @@ PRETRAINED = "lart_small.pt"
 #: vertices 100 against 110, 28,000 vertices 311 against 611 (chunks of 256 to 2,048 were
 #: within 13% of the best).
 DECODE_CHUNK = 1024
-#: Driving frames encoded in one call by `transfer`. Each frame's farthest-point sampling of
-#: its attention keys is 256 small sequential steps, so the steps' fixed cost is shared by
-#: every frame of a call: 9 SMPL-sized frames at once took 30 ms on the 2-core EPYC,
-#: 3 at a time 52 ms. The memory is that of a vertex chunk of these frames (16 MB at 1,024).
-ENCODE_FRAMES = 16
 
 
 def pretrained_for(domain: str = "human") -> Path:
@@ -179,8 +174,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         def run(driving, target):
             key = id(net), id(driving)
             if key not in encoded:
-                encoded[key] = (driving, _encode_frames(net, driving, frames_per_pass, vertex_chunk))
-            return _transfer_centred(net, encoded[key][1], target, window, overlap, frames_per_pass, vertex_chunk)
+                encoded[key] = (driving, encode_driving(net, driving, frames_per_pass, vertex_chunk))
+            return transfer_encoded(net, encoded[key][1], target, window, overlap, frames_per_pass, vertex_chunk)
         return (lambda driving, target: mirror_average(run, driving, target)) if mirror else run
 
     answer = answer_of(model)
@@ -204,36 +199,6 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         driving = drive_corrected(whole, driving, [driving_faces] * len(driving) if rigid or via_rest else None)
     out = whole(driving, target, refiners) / t_scale  # back in the target's own units
     return out[0] if single else out
-
-
-def _encode_frames(model: LART, driving: torch.Tensor, frames_per_pass: int, vertex_chunk: int) -> EncodedFrames:
-    """Each frame's own work for checked, centred driving frames (B, T, N1, 3), in chunks so memory stays that of a chunk."""
-    per_call = max(frames_per_pass, ENCODE_FRAMES)
-    return EncodedFrames.cat([model.encode_frames(driving[:, s:s + per_call], vertex_chunk)
-                              for s in range(0, driving.shape[1], per_call)])
-
-
-def _transfer_centred(model: LART, frames: EncodedFrames, target: torch.Tensor, window: int, overlap: int,
-                      frames_per_pass: int, vertex_chunk: int) -> torch.Tensor:
-    """`transfer` of encoded driving frames (`_encode_frames`) onto a checked, centred target (B, N2, 3),
-    metres: (B, T, N2, 3)."""
-    B, T = frames.pooled.shape[:2]
-    device, dtype = target.device, target.dtype
-    length = min(window, T)  # every window has this length (the last is flush with the end)
-    prepared = model.prepare_target(target, chunk=vertex_chunk)
-    # The temporal mixing, window by window, blended into one code per frame: (B, T, C).
-    codes = torch.zeros(B, T, model.config.channels, device=device, dtype=dtype)
-    weight = torch.zeros(T, device=device, dtype=dtype)
-    for s in window_starts(T, window, window - overlap):
-        w = window_weights(T, s, s + length, overlap).to(device, dtype)
-        codes[:, s:s + length] += w[None, :, None] * model.window_codes(frames.frames(s, s + length))
-        weight[s:s + length] += w
-    codes /= weight[None, :, None]
-    out = torch.empty(B, T, target.shape[1], 3, device=device, dtype=dtype)
-    for s in range(0, T, frames_per_pass):
-        e = min(s + frames_per_pass, T)
-        out[:, s:e] = model.decode_in_chunks(frames.frames(s, e), prepared, codes[:, s:e], vertex_chunk)
-    return out
 
 
 @torch.no_grad()
