@@ -97,18 +97,21 @@ def test_evaluate_and_the_cli_take_drive_correct(tmp_path):
 
 
 @torch.no_grad()
-def test_the_shipped_models_err_less_on_unseen_motions_fed_the_corrected_motion():
-    # seed 2: neither the choice's samples (seed 1) nor the release evaluation's (seed 0). The
+def test_the_shipped_models_err_less_on_unseen_motions_fed_the_corrected_motion_and_less_again_mirrored():
+    # seed 2: neither the choices' samples (seed 1) nor the release evaluation's (seed 0). The
     # unseen split, where the release evaluation's gain is large (11.34 -> 8.27 x 1e-4, better on
     # 114 of 128); on seen samples it is small (4.03 -> 3.79) and 8 of them do not show it (seed 2's
-    # first 8: 8.47 -> 8.52, one sample at 47 x 1e-4 decides their mean).
+    # first 8: 8.47 -> 8.52, one sample at 47 x 1e-4 decides their mean). Mirror averaging on top
+    # (the package's best, benchmarks/mirror_best.md: unseen 8.27 -> 7.02, better on 93 of 128).
     model, driver = load_pretrained(), load_pretrained(REST_DRIVER)
     ds = TripletDataset(TripletConfig(split="unseen", frames=3, length=8, seed=2))
-    before, after = [], []
+    before, after, mirrored = [], [], []
     for t in map(TripletDataset.tensors, map(ds.triplet, range(8))):
         how = {"self_correct": True, "via_rest": True, "rigid": True, "target_faces": t["target_faces"],
                "rest_driver": driver}
         before.append(float(pmd(transfer(model, t["driving"], t["target"], **how), t["ground_truth"])))
-        after.append(float(pmd(transfer(model, t["driving"], t["target"], drive_correct=True,
-                                        driving_faces=t["driving_faces"], **how), t["ground_truth"])))
+        how.update(drive_correct=True, driving_faces=t["driving_faces"])
+        after.append(float(pmd(transfer(model, t["driving"], t["target"], **how), t["ground_truth"])))
+        mirrored.append(float(pmd(transfer(model, t["driving"], t["target"], mirror=True, **how), t["ground_truth"])))
     assert np.mean(after) < 0.9 * np.mean(before)  # 11.39 -> 9.08 when written
+    assert np.mean(mirrored) < np.mean(after)  # 9.08 -> 8.49 when written
