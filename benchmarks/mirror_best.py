@@ -15,10 +15,11 @@ reported beside it.
 `--release` then reports it on the release evaluation's samples (seed 0, 128 per split and 32
 onto the 6,890-vertex target): PMD, the paired gain with its 95% bootstrap interval, posed
 targets and targets at rest, face normals, each family's ratio to no motion. The unseen split
-is reported, never chosen on. `--cost` times both (30 SMPL-sized driving frames onto the 6,890-
+is reported, never chosen on. `--bodies` scores the bodies that are not the template's own
+(`evaluate_bodies`, 32 seen samples each) with it. `--cost` times both (30 SMPL-sized driving frames onto the 6,890-
 and 28,000-vertex targets, in turns).
 
-Run: python benchmarks/mirror_best.py --choose, then --release, --cost
+Run: python benchmarks/mirror_best.py --choose, then --release, --bodies, --cost
 """
 from __future__ import annotations
 
@@ -121,6 +122,27 @@ def release() -> None:
     print("\n".join(text))
 
 
+def bodies() -> None:
+    from lart_mini.pipeline.evaluation import evaluate_bodies
+
+    torch.set_num_threads(2)
+    start = time.time()
+    model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+    got = evaluate_bodies(model, samples=32, rest_driver=driver, mirror=True, **BEST)
+    lines = [f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}] "
+             f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {r['normal_error_deg']:.1f} |" for name, r in got.items()]
+    text = ["## Bodies that are not the template's own, the best setting mirror-averaged", "",
+            f"`python benchmarks/mirror_best.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+            "`evaluate_bodies` (32 seen samples each, seed 0) with `mirror=True` on top of the best setting; "
+            "the same without it: benchmarks/drive_correct.md.", "",
+            "| body | samples | PMD x 1e-4 [95% CI] | of no motion | normals (deg) |", "|---|---|---|---|---|", *lines, ""]
+    if "subdivided_extremities" in got:
+        text.insert(-1, f"\nLocally subdivided / original: {got['subdivided_extremities']['pmd'] / got['original']['pmd']:.3f}.")
+    with OUT.open("a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
 def cost() -> None:
     torch.set_num_threads(2)
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
@@ -153,4 +175,4 @@ def cost() -> None:
 
 
 if __name__ == "__main__":
-    {"--choose": choose, "--release": release, "--cost": cost}[sys.argv[1]]()
+    {"--choose": choose, "--release": release, "--bodies": bodies, "--cost": cost}[sys.argv[1]]()
