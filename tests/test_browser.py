@@ -4,8 +4,9 @@ For each notebook that shows a sequence player: run its cells in JupyterLab up t
 including the first player's, then check that no widget model failed to load, that the 3-D
 canvas shows a mesh, and that moving the frame slider changes the rendered frame. The cells
 after it are left to nbval, which executes every cell of every notebook: running them here
-too doubled notebook 09's minutes of CI and checked nothing about the front end. WebGL runs on SwiftShader (no GPU); the renderer
-string is asserted so a Chromium without that fallback fails loudly.
+too doubled notebook 09's minutes of CI and checked nothing about the front end. WebGL runs
+on SwiftShader (no GPU); the renderer string is asserted so a Chromium without that fallback
+fails loudly.
 
 Skipped where Chromium or Playwright is missing, unless LART_REQUIRE_BROWSER=1 (CI sets it),
 which turns the skip into a failure. Screenshots go to screenshots/ (git-ignored).

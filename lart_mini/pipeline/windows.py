@@ -52,7 +52,7 @@ def encode_driving(model: LART, driving: torch.Tensor, frames_per_pass: int, ver
 
 
 def transfer_encoded(model: LART, frames: EncodedFrames, target: torch.Tensor, window: int, overlap: int,
-                      frames_per_pass: int, vertex_chunk: int) -> torch.Tensor:
+                     frames_per_pass: int, vertex_chunk: int) -> torch.Tensor:
     """`transfer` of encoded driving frames (`encode_driving`) onto a checked, centred target (B, N2, 3),
     metres: (B, T, N2, 3)."""
     B, T = frames.pooled.shape[:2]
