@@ -50,7 +50,7 @@ from lart_mini.pipeline.drive_correct import BETA, drive_error
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
-from release_pairs import family_rows, paired, setting_rows, summary_row
+from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -145,17 +145,11 @@ def release() -> None:
         if resolution == "small":
             families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
-    text = ["## Release: driving correction against the package's setting", "",
-            f"`python benchmarks/drive_correct.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
-            f"The release evaluation's samples (seed 0); before: the package's setting, choice: the same with "
-            f"`drive_correct=True` (beta {BETA:g}). Gain: before - choice, its 95% bootstrap interval, samples better.", "",
-            "| split | samples | before | choice | gain | posed | at rest | normals (deg) |",
-            "|---|---|---|---|---|---|---|---|",
-            *summary, "", "| family | samples | before / no motion | choice / no motion |", "|---|---|---|---|",
-            *families, ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, ["## Release: driving correction against the package's setting", "",
+                 f"`python benchmarks/drive_correct.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 f"The release evaluation's samples (seed 0); before: the package's setting, choice: the same with "
+                 f"`drive_correct=True` (beta {BETA:g}). Gain: before - choice, its 95% bootstrap interval, samples better.",
+                 "", *paired_tables(summary, families)])
 
 
 def bodies() -> None:
@@ -165,19 +159,11 @@ def bodies() -> None:
     start = time.time()
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
     got = evaluate_bodies(model, samples=32, rest_driver=driver, drive_correct=True, **FULL)
-    lines = [f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}] "
-             f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {r['normal_error_deg']:.1f} |" for name, r in got.items()]
-    sub = got["subdivided_extremities"]["pmd"] / got["original"]["pmd"] if "subdivided_extremities" in got else None
-    text = ["## Bodies that are not the template's own, driving-corrected", "",
-            f"`python benchmarks/drive_correct.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
-            "`evaluate_bodies` (32 seen samples each, seed 0), the package's setting with `drive_correct=True`; "
-            "the same without it: benchmarks/rest_driver_v2.md.", "",
-            "| body | samples | PMD x 1e-4 [95% CI] | of no motion | normals (deg) |", "|---|---|---|---|---|", *lines, ""]
-    if sub is not None:
-        text.insert(-1, f"\nLocally subdivided / original: {sub:.3f}.")
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, ["## Bodies that are not the template's own, driving-corrected", "",
+                 f"`python benchmarks/drive_correct.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 "`evaluate_bodies` (32 seen samples each, seed 0), the package's setting with `drive_correct=True`; "
+                 "the same without it: benchmarks/rest_driver_v2.md.", "",
+                 *body_table(got)])
 
 
 def cost() -> None:
@@ -211,9 +197,7 @@ def cost() -> None:
             "(the seen split's sample 0), the three settings timed in turns, medians of 3 rounds.", "",
             "| N2 | plain | package's setting | driving-corrected | of the package's | of plain |",
             "|---|---|---|---|---|---|", *lines, ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, text)
 
 
 def other_domain(name: str, via: bool = False) -> None:
@@ -258,9 +242,7 @@ def other_domain(name: str, via: bool = False) -> None:
             "| split | samples | plain | corrected | gain | posed | at rest | normals (deg) |",
             "|---|---|---|---|---|---|---|---|", *summary, "",
             "| family | samples | plain / no motion | corrected / no motion |", "|---|---|---|---|", *families, ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, text)
 
 
 if __name__ == "__main__":

@@ -36,7 +36,7 @@ from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
-from release_pairs import family_rows, paired, setting_rows, summary_row
+from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -109,17 +109,11 @@ def release() -> None:
         if resolution == "small":
             families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
-    text = ["## Release: the best setting, mirror-averaged", "",
-            f"`python benchmarks/mirror_best.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
-            "The release evaluation's samples (seed 0); before: the best setting, choice: the same with "
-            "`mirror=True`. Gain: before - choice, its 95% bootstrap interval, samples better.", "",
-            "| split | samples | before | choice | gain | posed | at rest | normals (deg) |",
-            "|---|---|---|---|---|---|---|---|",
-            *summary, "", "| family | samples | before / no motion | choice / no motion |", "|---|---|---|---|",
-            *families, ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, ["## Release: the best setting, mirror-averaged", "",
+                 f"`python benchmarks/mirror_best.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 "The release evaluation's samples (seed 0); before: the best setting, choice: the same with "
+                 "`mirror=True`. Gain: before - choice, its 95% bootstrap interval, samples better.", "",
+                 *paired_tables(summary, families)])
 
 
 def bodies() -> None:
@@ -129,18 +123,11 @@ def bodies() -> None:
     start = time.time()
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
     got = evaluate_bodies(model, samples=32, rest_driver=driver, mirror=True, **BEST)
-    lines = [f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}] "
-             f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {r['normal_error_deg']:.1f} |" for name, r in got.items()]
-    text = ["## Bodies that are not the template's own, the best setting mirror-averaged", "",
-            f"`python benchmarks/mirror_best.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
-            "`evaluate_bodies` (32 seen samples each, seed 0) with `mirror=True` on top of the best setting; "
-            "the same without it: benchmarks/drive_correct.md.", "",
-            "| body | samples | PMD x 1e-4 [95% CI] | of no motion | normals (deg) |", "|---|---|---|---|---|", *lines, ""]
-    if "subdivided_extremities" in got:
-        text.insert(-1, f"\nLocally subdivided / original: {got['subdivided_extremities']['pmd'] / got['original']['pmd']:.3f}.")
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, ["## Bodies that are not the template's own, the best setting mirror-averaged", "",
+                 f"`python benchmarks/mirror_best.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 "`evaluate_bodies` (32 seen samples each, seed 0) with `mirror=True` on top of the best setting; "
+                 "the same without it: benchmarks/drive_correct.md.", "",
+                 *body_table(got)])
 
 
 def cost() -> None:
@@ -164,14 +151,11 @@ def cost() -> None:
         lines.append(f"| {t['target'].shape[0]:,} | {ms['best']:.1f} | {ms['best + mirror']:.1f} "
                      f"| x{ms['best + mirror'] / ms['best']:.2f} |")
         print(lines[-1], flush=True)
-    text = ["## What it costs", "",
-            f"`python benchmarks/mirror_best.py --cost`; torch {torch.__version__}, 2 threads, {cpu_model()}. "
-            "ms per output frame of `transfer`, 30 SMPL-sized (6,890-vertex) driving frames onto a posed target "
-            "(the seen split's sample 0), both settings timed in turns, medians of 3 rounds.", "",
-            "| N2 | best | best + mirror | ratio |", "|---|---|---|---|", *lines, ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    append(OUT, ["## What it costs", "",
+                 f"`python benchmarks/mirror_best.py --cost`; torch {torch.__version__}, 2 threads, {cpu_model()}. "
+                 "ms per output frame of `transfer`, 30 SMPL-sized (6,890-vertex) driving frames onto a posed target "
+                 "(the seen split's sample 0), both settings timed in turns, medians of 3 rounds.", "",
+                 "| N2 | best | best + mirror | ratio |", "|---|---|---|---|", *lines, ""])
 
 
 if __name__ == "__main__":

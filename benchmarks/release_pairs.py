@@ -126,6 +126,33 @@ def family_rows(label: str, rows: list[dict], keys: tuple[str, ...]) -> list[str
     return lines
 
 
+def paired_tables(summary: list[str], families: list[str]) -> list[str]:
+    """The two release tables of a paired comparison: `summary_row`s under their header, then
+    `family_rows` (before, chosen) under theirs; markdown lines ending with a blank one."""
+    return ["| split | samples | before | choice | gain | posed | at rest | normals (deg) |",
+            "|---|---|---|---|---|---|---|---|", *summary, "",
+            "| family | samples | before / no motion | choice / no motion |", "|---|---|---|---|", *families, ""]
+
+
+def body_table(got: dict) -> list[str]:
+    """The table `| body | samples | PMD [95% CI] | of no motion | normals |` of `evaluate_bodies`'
+    answer (PMD x 1e-4, normals in degrees), then the locally subdivided / original ratio where both
+    are in it; markdown lines ending with a blank one."""
+    lines = ["| body | samples | PMD x 1e-4 [95% CI] | of no motion | normals (deg) |", "|---|---|---|---|---|"]
+    lines += [f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f} [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}] "
+             f"| {r['pmd'] / r['no_motion_pmd']:.3f} | {r['normal_error_deg']:.1f} |" for name, r in got.items()]
+    if "subdivided_extremities" in got and "original" in got:
+        lines += ["", f"Locally subdivided / original: {got['subdivided_extremities']['pmd'] / got['original']['pmd']:.3f}."]
+    return lines + [""]
+
+
+def append(path, text: list[str]) -> None:
+    """Append markdown lines to a benchmark's figures file, and print them."""
+    with open(path, "a") as fh:
+        fh.write("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
 @torch.no_grad()
 def cost_rows(model, frames: int = 30, rounds: int = 3, index: int = 0, **option) -> list[str]:
     """Table rows `| N2 | plain | with option | ratio |`, ms per output frame of `transfer`.
