@@ -50,7 +50,7 @@ from lart_mini.pipeline.drive_correct import BETA, drive_error
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
-from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row
+from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row, turn_times
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -167,30 +167,14 @@ def bodies() -> None:
 
 
 def cost() -> None:
-    from data_gen.dataset import make_triplet
-
     torch.set_num_threads(2)
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
-    lines = []
-    for resolution in ("smpl", "detailed"):
-        s = make_triplet(TripletConfig(split="seen", frames=30, driving_resolution="smpl",
-                                       target_resolution=resolution), 0)
-        d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
-        settings = {"plain": {}, "package": {**FULL, "target_faces": s.target_faces, "rest_driver": driver},
-                    "corrected": {**FULL, "target_faces": s.target_faces, "rest_driver": driver, "drive_correct": True,
-                                  "driving_faces": s.driving_faces}}
-        for how in settings.values():
-            transfer(model, d[:3], t, **how)  # warm-up
-        times = {k: [] for k in settings}
-        for _ in range(3):
-            for k, how in settings.items():
-                begin = time.perf_counter()
-                transfer(model, d, t, **how)
-                times[k].append((time.perf_counter() - begin) * 1000 / len(d))
-        ms = {k: float(np.median(v)) for k, v in times.items()}
-        lines.append(f"| {t.shape[0]:,} | {ms['plain']:.1f} | {ms['package']:.1f} | {ms['corrected']:.1f} "
-                     f"| x{ms['corrected'] / ms['package']:.2f} | x{ms['corrected'] / ms['plain']:.2f} |")
-        print(lines[-1], flush=True)
+    got = turn_times(model, lambda s: {
+        "plain": {}, "package": {**FULL, "target_faces": s.target_faces, "rest_driver": driver},
+        "corrected": {**FULL, "target_faces": s.target_faces, "rest_driver": driver, "drive_correct": True,
+                      "driving_faces": s.driving_faces}})
+    lines = [f"| {n:,} | {ms['plain']:.1f} | {ms['package']:.1f} | {ms['corrected']:.1f} "
+             f"| x{ms['corrected'] / ms['package']:.2f} | x{ms['corrected'] / ms['plain']:.2f} |" for n, ms in got]
     text = ["## What it costs", "",
             f"`python benchmarks/drive_correct.py --cost`; torch {torch.__version__}, 2 threads, {cpu_model()}. "
             "ms per output frame of `transfer`, 30 SMPL-sized (6,890-vertex) driving frames onto a posed target "

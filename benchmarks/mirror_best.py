@@ -16,8 +16,8 @@ reported beside it.
 onto the 6,890-vertex target): PMD, the paired gain with its 95% bootstrap interval, posed
 targets and targets at rest, face normals, each family's ratio to no motion. The unseen split
 is reported, never chosen on. `--bodies` scores the bodies that are not the template's own
-(`evaluate_bodies`, 32 seen samples each) with it. `--cost` times both (30 SMPL-sized driving frames onto the 6,890-
-and 28,000-vertex targets, in turns).
+(`evaluate_bodies`, 32 seen samples each) with it. `--cost` times both (30 SMPL-sized driving
+frames onto the 6,890- and 28,000-vertex targets, in turns).
 
 Run: python benchmarks/mirror_best.py --choose, then --release, --bodies, --cost
 """
@@ -31,12 +31,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
+from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
-from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row
+from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row, turn_times
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -133,24 +133,9 @@ def bodies() -> None:
 def cost() -> None:
     torch.set_num_threads(2)
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
-    lines = []
-    for resolution in ("smpl", "detailed"):
-        s = make_triplet(TripletConfig(split="seen", frames=30, driving_resolution="smpl",
-                                       target_resolution=resolution), 0)
-        t = {"driving": torch.tensor(s.driving, dtype=torch.float32), "target": torch.tensor(s.target, dtype=torch.float32),
-             "target_faces": s.target_faces, "driving_faces": s.driving_faces}
-        for k in SETTINGS:
-            transfer(model, t["driving"][:3], t["target"], **how(t, driver, k))  # warm-up
-        times = {k: [] for k in SETTINGS}
-        for _ in range(3):
-            for k in SETTINGS:
-                begin = time.perf_counter()
-                transfer(model, t["driving"], t["target"], **how(t, driver, k))
-                times[k].append((time.perf_counter() - begin) * 1000 / len(t["driving"]))
-        ms = {k: float(np.median(v)) for k, v in times.items()}
-        lines.append(f"| {t['target'].shape[0]:,} | {ms['best']:.1f} | {ms['best + mirror']:.1f} "
-                     f"| x{ms['best + mirror'] / ms['best']:.2f} |")
-        print(lines[-1], flush=True)
+    got = turn_times(model, lambda s: {k: how(TripletDataset.tensors(s), driver, k) for k in SETTINGS})
+    lines = [f"| {n:,} | {ms['best']:.1f} | {ms['best + mirror']:.1f} | x{ms['best + mirror'] / ms['best']:.2f} |"
+             for n, ms in got]
     append(OUT, ["## What it costs", "",
                  f"`python benchmarks/mirror_best.py --cost`; torch {torch.__version__}, 2 threads, {cpu_model()}. "
                  "ms per output frame of `transfer`, 30 SMPL-sized (6,890-vertex) driving frames onto a posed target "

@@ -154,25 +154,38 @@ def append(path, text: list[str]) -> None:
 
 
 @torch.no_grad()
-def cost_rows(model, frames: int = 30, rounds: int = 3, index: int = 0, **option) -> list[str]:
-    """Table rows `| N2 | plain | with option | ratio |`, ms per output frame of `transfer`.
+def turn_times(model, settings, frames: int = 30, rounds: int = 3, index: int = 0):
+    """ms per output frame of `transfer` for several settings, timed in turns.
 
-    `frames` SMPL-sized driving frames onto the 6,890- and the 28,000-vertex target, plain and
-    with `option` (`transfer`'s keywords, e.g. self_correct=True; the target's faces are passed
-    too), timed in turns, medians of `rounds`; the seen split's sample `index`.
+    `frames` SMPL-sized driving frames onto the 6,890- and the 28,000-vertex target (the seen
+    split's sample `index`); `settings(sample)` gives {name: `transfer`'s keywords} for that
+    triplet. Each setting is warmed up on 3 frames, then all are run in turns, `rounds` times.
+
+    Returns:
+        [(N2, {name: median ms per frame})], one per target.
     """
-    lines = []
+    out = []
     for resolution in ("smpl", "detailed"):
         s = make_triplet(TripletConfig(split="seen", frames=frames, driving_resolution="smpl",
                                        target_resolution=resolution), index)
         d, t = torch.tensor(s.driving, dtype=torch.float32), torch.tensor(s.target, dtype=torch.float32)
-        transfer(model, d[:3], t, target_faces=s.target_faces, **option)  # warm-up
-        times = {False: [], True: []}
+        how = settings(s)
+        for kw in how.values():
+            transfer(model, d[:3], t, **kw)  # warm-up
+        times = {k: [] for k in how}
         for _ in range(rounds):
-            for on in (False, True):
+            for k, kw in how.items():
                 start = time.perf_counter()
-                transfer(model, d, t, target_faces=s.target_faces, **(option if on else {}))
-                times[on].append((time.perf_counter() - start) * 1000 / frames)
-        plain, with_option = (float(np.median(times[k])) for k in (False, True))
-        lines.append(f"| {t.shape[0]:,} | {plain:.1f} | {with_option:.1f} | x{with_option / plain:.2f} |")
-    return lines
+                transfer(model, d, t, **kw)
+                times[k].append((time.perf_counter() - start) * 1000 / frames)
+        out.append((t.shape[0], {k: float(np.median(v)) for k, v in times.items()}))
+    return out
+
+
+def cost_rows(model, frames: int = 30, rounds: int = 3, index: int = 0, **option) -> list[str]:
+    """Table rows `| N2 | plain | with option | ratio |`, ms per output frame of `transfer`
+    (`turn_times`), plain and with `option` (`transfer`'s keywords, e.g. self_correct=True; the
+    target's faces are passed too)."""
+    got = turn_times(model, lambda s: {"plain": {"target_faces": s.target_faces},
+                                       "option": {"target_faces": s.target_faces, **option}}, frames, rounds, index)
+    return [f"| {n:,} | {ms['plain']:.1f} | {ms['option']:.1f} | x{ms['option'] / ms['plain']:.2f} |" for n, ms in got]
