@@ -6,7 +6,9 @@ grid fixed before the run on the **seen split drawn with seed 1**: held-out bodi
 motion families, as in the release evaluation, but other samples than its seed-0 ones, so
 the release's seen figure is not the one the choice was made on. The unseen split is never
 looked at. The chosen w is the grid's argmin of mean PMD; the script reports each w's mean,
-its 95% bootstrap interval, and the paired difference to w = 0 sample by sample.
+its 95% bootstrap interval, and the paired difference to w = 0 sample by sample, and the
+same for the start itself (init_from): the fine-tune ships only if the chosen w beats it.
+The samples are of the run's own domain (its train config's).
 
 Run: python benchmarks/init_mix.py RUN_FOLDER [--samples 128]
      (RUN_FOLDER holds the fine-tune's last.pt; its config's init_from is the other point).
@@ -23,8 +25,9 @@ import torch
 from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.network.losses import pmd
+from lart_mini.pipeline.checkpoint import load_model
 from lart_mini.pipeline.evaluation import bootstrap_ci
-from lart_mini.pipeline.weight_mix import released_model
+from lart_mini.pipeline.weight_mix import released_model, run_start
 
 # 0 / 0.25 / 0.5 was fixed before the session-15 fine-tune ran; 0.75 was added after the
 # session-19 one chose 0.5, the grid's edge, and before the next fine-tune runs
@@ -33,9 +36,9 @@ SEED = 1                  # the release evaluation draws seed 0
 
 
 @torch.no_grad()
-def per_sample_pmd(model, samples: int, batch_size: int = 8) -> np.ndarray:
-    """PMD (m^2) of `model` on each of the first `samples` seen samples of seed SEED."""
-    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=samples, seed=SEED))
+def per_sample_pmd(model, samples: int, batch_size: int = 8, domain: str = "human") -> np.ndarray:
+    """PMD (m^2) of `model` on each of the first `samples` seen samples of seed SEED of `domain`."""
+    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=samples, seed=SEED, domain=domain))
     out = []
     for start in range(0, samples, batch_size):
         items = [TripletDataset.tensors(ds.triplet(i)) for i in range(start, min(start + batch_size, samples))]
@@ -64,7 +67,9 @@ def main(run: Path, samples: int) -> str:
     scores = {}
     for w in GRID:
         model, saved, tc = released_model(run / "last.pt", w)
-        scores[w] = per_sample_pmd(model, samples)
+        scores[w] = per_sample_pmd(model, samples, domain=tc.domain)
+    start, _ = load_model(run_start(tc.init_from, saved["metrics"].get("init_from_sha256")))
+    scores["start"] = per_sample_pmd(start.eval(), samples, domain=tc.domain)
     best = min(GRID, key=lambda w: scores[w].mean())
     lines = [f"Run `{run}` (step {saved['step']}), mixed with its init_from `{tc.init_from}`; "
              f"seen split, seed {SEED}, {samples} samples; {cpu_model()}, {torch.get_num_threads()} threads.", "",
@@ -72,7 +77,10 @@ def main(run: Path, samples: int) -> str:
              "|---|---|---|---|"]
     for w in GRID:
         lines.append(f"| {w} | {score_cells(scores[w], scores[0.0])}")
-    lines += ["", f"Chosen (argmin of the mean): **init_mix = {best}**."]
+    lines.append(f"| the start, {tc.init_from} | {score_cells(scores['start'], scores[0.0])}")
+    ships = scores[best].mean() < scores["start"].mean()
+    lines += ["", f"Chosen (argmin of the mean): **init_mix = {best}**; "
+              + ("it beats the start: the fine-tune ships." if ships else "it does not beat the start: the start stays.")]
     return "\n".join(lines)
 
 

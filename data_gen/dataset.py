@@ -39,6 +39,7 @@ SPLITS = {
 TRAIN_IDENTITIES = 200
 _SHAPE_POOL_STREAM = 7  # seed-sequence tag of the training identity pool
 _STILL_STREAM = 11  # seed-sequence tag of the draw that stands the driving body at rest
+_MILD_STREAM = 13  # seed-sequence tag of the draws that scale exploring motions towards rest
 #: Window start times are drawn from [0, MAX_START) seconds of each motion.
 MAX_START = 4.0
 
@@ -79,6 +80,7 @@ class TripletConfig:
     seed: int = 0
     domain: str = "human"
     explore_prob: float = 0.0
+    explore_mild: float = 0.0
     driving_rest_prob: float = 0.0
 
     def __post_init__(self):
@@ -94,6 +96,8 @@ class TripletConfig:
             raise ValueError(f"noise must be >= 0 metres, got {self.noise}")
         if not 0.0 <= self.explore_prob <= 1.0:
             raise ValueError(f"explore_prob must be within [0, 1], got {self.explore_prob}")
+        if not 0.0 <= self.explore_mild <= 1.0:
+            raise ValueError(f"explore_mild must be within [0, 1], got {self.explore_mild}")
         if not 0.0 <= self.driving_rest_prob <= 1.0:
             raise ValueError(f"driving_rest_prob must be within [0, 1], got {self.driving_rest_prob}")
         if self.explore_prob > 0 and self.split != "train":
@@ -158,6 +162,12 @@ def _permute(vertices, faces, perm):
     return vertices[..., perm, :], inverse[faces]
 
 
+def _milder(motion, rng: np.random.Generator, share: float):
+    """`motion` (exploring) scaled towards rest by a factor uniform in [0, 1], with probability `share`."""
+    scaled, scale = rng.uniform() < share, float(rng.uniform())
+    return type(motion)(EXPLORE, {**motion.params, "scale": scale}) if scaled else motion
+
+
 def make_triplet(config: TripletConfig, index: int) -> Triplet:
     """The sample `index` of a split (plain numpy API; see module docstring)."""
     if not 0 <= index < config.num_samples:
@@ -180,6 +190,10 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     # driving motion explores): what varies between splits is the motion to transfer.
     target_motion = dom.sample_motion(rng, (EXPLORE,) if families == (EXPLORE,) else dom.seen)
     target_time = float(rng.uniform(0.0, MAX_START))
+    if families == (EXPLORE,) and config.explore_mild > 0:
+        # From a stream of its own, so every other draw stays what it was without it.
+        mild = np.random.default_rng([config.seed, code, index, *dom.seed_tag, _MILD_STREAM])
+        motion, target_motion = (_milder(m, mild, config.explore_mild) for m in (motion, target_motion))
     # From a stream of its own: a sample's every other draw (target, shapes, vertex orders) is
     # the same whatever driving_rest_prob is, so the same target can be scored both ways.
     still = (config.driving_rest_prob > 0 and np.random.default_rng(

@@ -9,7 +9,13 @@ sum of three low-frequency sinusoids around a random centre, with a random reach
 the DOF's whole anatomical range, clipped to that range. So every angle of every DOF, and
 combinations no family makes, appear in training, while no named unseen family does.
 
-`TripletConfig(explore_prob=p)` mixes it into the train split (p of the samples).
+`TripletConfig(explore_prob=p)` mixes it into the train split (p of the samples), and
+`TripletConfig(explore_mild=q)` scales q of the exploring motions towards rest by a random
+factor (`scale`): at full reach these poses lie far from any test split's (no motion from
+the target's rest pose: 711 x 1e-4 PMD for the human's exploring samples, 109 for its seen
+families' training samples; 133 and 16 for the quadruped), so a small model spends its
+capacity there. The unscaled rest keeps every range reached (rest, 0, lies within every
+DOF's range, so a scaled motion's range is inside the unscaled one's).
 
 Dimensions: T frames.
 """
@@ -24,14 +30,17 @@ FREQUENCY = (0.15, 0.9)    # Hz; the seen families lie in 0.3-1.6 Hz
 HARMONICS = 3
 
 
-def explore_dofs(t: np.ndarray, table: dict, seed: int) -> dict[str, np.ndarray]:
-    """DOF trajectories {"joint.dof": (T,) radians} at times t (T,) seconds, a pure function of `seed`.
+def explore_dofs(t: np.ndarray, table: dict, seed: int, scale: float = 1.0) -> dict[str, np.ndarray]:
+    """DOF trajectories {"joint.dof": (T,) radians} at times t (T,) seconds, a pure function of `seed` and `scale`.
 
     Args:
         t: times (T,), seconds.
         table: the domain's DOF table, "joint.dof" -> (axis, (low, high) radians).
-        seed: the motion's seed (its only parameter).
+        seed: the motion's seed.
+        scale: in [0, 1], every angle multiplied by it (1: the motion as drawn; 0: rest).
     """
+    if not 0.0 <= scale <= 1.0:
+        raise ValueError(f"an exploring motion's scale must be within [0, 1], got {scale}")
     rng = np.random.default_rng(seed)
     out = {}
     for name, (_, (lo, hi)) in table.items():  # the table's fixed order: the same draws every call
@@ -47,7 +56,7 @@ def explore_dofs(t: np.ndarray, table: dict, seed: int) -> dict[str, np.ndarray]
         x = (weight[:, None] * wave).sum(axis=0) / weight.sum()  # (T,) within [-1, 1]
         # Clipping holds the limit for a while: the range's ends are reached often, not only
         # at the peak of a rare sample.
-        out[name] = np.clip(centre + reach * x, lo, hi)
+        out[name] = scale * np.clip(centre + reach * x, lo, hi)
     return out
 
 

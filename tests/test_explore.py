@@ -115,3 +115,41 @@ def test_driving_rest_prob_stands_the_driving_body_at_rest_and_keeps_the_target(
     assert 8 <= sum(half) <= 32
     with pytest.raises(ValueError, match="driving_rest_prob"):
         TripletConfig(driving_rest_prob=-0.1)
+
+
+def test_a_scaled_exploring_motion_is_its_angles_times_the_scale_and_scale_is_checked():
+    dom = domain("quadruped")
+    motion = dom.sample_motion(np.random.default_rng(2), (EXPLORE,))
+    half = type(motion)(EXPLORE, {**motion.params, "scale": 0.5})
+    full, scaled = motion.dofs(TIMES), half.dofs(TIMES)
+    assert full.keys() == scaled.keys() and full
+    for k in full:
+        np.testing.assert_allclose(scaled[k], 0.5 * full[k], rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="scale"):
+        type(motion)(EXPLORE, {**motion.params, "scale": 1.5}).dofs(TIMES)
+
+
+def test_explore_mild_scales_only_exploring_motions_and_keeps_ground_truth_exact():
+    base = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain="quadruped")
+    mild = replace(base, explore_mild=1.0)
+    dom = domain("quadruped")
+    scales = []
+    for i in range(24):
+        a, b = make_triplet(base, i), make_triplet(mild, i)
+        # the same sample otherwise: family, shapes, window start, target at rest or not
+        for key in ("family", "start", "target_shape", "driving_shape", "target_at_rest"):
+            assert a.info[key] == b.info[key], key
+        if a.info["family"] != EXPLORE:
+            np.testing.assert_array_equal(a.ground_truth, b.ground_truth)
+            continue
+        scale = b.info["params"]["scale"]
+        scales.append(scale)
+        assert {k: v for k, v in b.info["params"].items() if k != "scale"} == a.info["params"]
+        # ground truth: the target's shape posed with the scaled motion, exactly
+        shape_b = type(dom.sample_shape(np.random.default_rng(0)))(**b.info["target_shape"])
+        motion = type(dom.sample_motion(np.random.default_rng(0), (EXPLORE,)))(EXPLORE, b.info["params"])
+        times = frame_times(mild.frames, b.info["start"], mild.frame_step)
+        np.testing.assert_array_equal(b.ground_truth, centre(dom.pose(dom.template("small"), shape_b, motion, times)))
+    assert len(scales) >= 5 and 0 <= min(scales) and max(scales) <= 1 and max(scales) - min(scales) > 0.3
+    with pytest.raises(ValueError, match="explore_mild"):
+        TripletConfig(explore_mild=1.5)

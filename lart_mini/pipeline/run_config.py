@@ -35,6 +35,8 @@ class TrainConfig:
         domain: "human", "quadruped" or "hand" (data_gen.domains).
         explore_prob: fraction of training samples whose motion sweeps every DOF's range
             (data_gen.explore) instead of a seen family; the rest are seen families.
+        explore_mild: fraction of those exploring motions scaled towards rest by a random
+            factor (see TripletConfig).
         driving_rest_prob: fraction of training samples whose driving body stands at rest,
             so the target is to be brought to rest (see TripletConfig; an unposer's training).
         decode_vertices: S > 0 decodes only S target vertices per sample and step (whole
@@ -65,6 +67,7 @@ class TrainConfig:
     target_rest_prob: float = 0.5
     domain: str = "human"
     explore_prob: float = 0.0
+    explore_mild: float = 0.0
     driving_rest_prob: float = 0.0
     decode_vertices: int = 0
     init_from: str | None = None
