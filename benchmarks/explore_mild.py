@@ -1,0 +1,126 @@
+"""Milder exploring motions (`explore_mild`): the shipped models' best settings after the fine-tunes that used them.
+
+Session 30 fine-tuned the shipped human and quadruped models with three in four exploring
+motions scaled towards rest by a random factor (`TripletConfig.explore_mild`, data_gen.explore)
+and shipped each by the fine-tunes' rule, fixed before the runs (`benchmarks/init_mix.py`:
+the argmin of the init_mix grid on 128 seed-1 seen samples must beat the start on them; the
+tables are in explore_mild.md). This scores the shipped models with each domain's best
+setting on the release evaluation's samples (seed 0, 128 per split):
+
+- `--human`: `--via-rest --rigid --drive-correct --mirror` with the rest driver (the README's
+  best), also onto the 6,890-vertex target (32 samples). Per split: PMD with its 95% bootstrap
+  interval, posed targets and targets at rest, face normals, each family's ratio to no motion.
+  The model it replaced was scored with the same setting on the same samples in
+  benchmarks/mirror_best.md (not rerun here: half an hour of the 2-core CPU).
+- `--quadruped`: via rest (self-corrected, the answer not refined), driving-corrected (the
+  quadruped's best, benchmarks/drive_correct.md), the shipped model against the one it
+  replaced (`quadruped_small_v6`), paired.
+- `--bodies`: the bodies that are not the template's own (`evaluate_bodies`, 32 seen samples
+  each) with the human's best setting.
+
+The unseen split is reported, never chosen on.
+
+Run: python benchmarks/explore_mild.py --human, then --quadruped, --bodies
+"""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from data_gen.dataset import TripletConfig, TripletDataset
+from lart_mini.bench.transfer_speed import cpu_model
+from lart_mini.pipeline.evaluation import bootstrap_ci
+from lart_mini.pipeline.inference import load_pretrained, transfer
+from lart_mini.pipeline.via_rest import REST_DRIVER, rest_body
+# beside this script
+from release_pairs import (append, body_table, family_rows, mean, paired, paired_tables, setting_rows,
+                           summary_row)
+
+SAMPLES, SMPL_SAMPLES = 128, 32
+OUT = Path(__file__).with_suffix(".md")
+#: the human's best setting (README): mirror-averaged via rest, rigid, driving-corrected
+BEST = {"self_correct": True, "via_rest": True, "rigid": True, "drive_correct": True, "mirror": True}
+#: the quadruped's best (benchmarks/drive_correct.md): via rest, self-corrected, driving-corrected
+QUADRUPED_BEST = {"self_correct": True, "via_rest": True, "drive_correct": True}
+REPLACED = "quadruped_small_v6"
+
+
+def human() -> None:
+    torch.set_num_threads(2)
+    start = time.time()
+    model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+
+    def answers(t, wanted):
+        return {s: transfer(model, t["driving"], t["target"], rest_driver=driver, target_faces=t["target_faces"],
+                            driving_faces=t["driving_faces"], **BEST) for s in wanted}
+
+    lines, families = [], []
+    for split, samples, resolution in (("seen", SAMPLES, "small"), ("unseen", SAMPLES, "small"),
+                                       ("seen", SMPL_SAMPLES, "smpl")):
+        ds = TripletDataset(TripletConfig(split=split, frames=3, length=samples, seed=0, target_resolution=resolution))
+        rows = setting_rows(ds, answers, ["best"])
+        pmds = np.array([r["best"] for r in rows]) * 1e4
+        lo, hi = bootstrap_ci(pmds)
+        posed, rest = ([r for r in rows if r["at_rest"] == flag] for flag in (False, True))
+        label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
+        lines.append(f"| {label} | {samples} | {pmds.mean():.2f} [{lo:.2f}, {hi:.2f}] | {mean(posed, 'best') * 1e4:.2f} "
+                     f"| {mean(rest, 'best') * 1e4:.2f} | {mean(rows, 'normals best'):.1f} |")
+        if resolution == "small":
+            families += family_rows(split, rows, ("best",))
+        print(lines[-1], flush=True)
+    append(OUT, ["## The human: the shipped lart_small with the best setting", "",
+                 f"`python benchmarks/explore_mild.py --human`; torch {torch.__version__}, 2 threads, {cpu_model()}, "
+                 f"{(time.time() - start) / 60:.1f} min. `--via-rest --rigid --drive-correct --mirror` (rest driver "
+                 "answering), the release evaluation's samples (seed 0). PMD x 1e-4 [95% bootstrap interval]; "
+                 "face normals in degrees.", "",
+                 "| split | samples | PMD | posed | at rest | normals |", "|---|---|---|---|---|---|", *lines, "",
+                 "| family | samples | best / no motion |", "|---|---|---|", *families, ""])
+
+
+def quadruped() -> None:
+    from data_gen.domains import domain as domain_named
+
+    torch.set_num_threads(2)
+    start = time.time()
+    models = {"before": load_pretrained(REPLACED), "chosen": load_pretrained("quadruped_small")}
+    scale, rest = domain_named("quadruped").scale, rest_body("quadruped")
+
+    def answers(t, wanted):
+        return {s: transfer(models[s], t["driving"], t["target"], scale=scale, rest=rest, target_faces=t["target_faces"],
+                            driving_faces=t["driving_faces"], **QUADRUPED_BEST) for s in wanted}
+
+    summary, families = [], []
+    for split in ("seen", "unseen"):
+        ds = TripletDataset(TripletConfig(split=split, frames=3, length=SAMPLES, seed=0, domain="quadruped"))
+        both = paired(setting_rows(ds, answers, ["before", "chosen"]), "before", "chosen")
+        summary.append(summary_row(split, both))
+        families += family_rows(split, both, ("before", "chosen"))
+        print(summary[-1], flush=True)
+    append(OUT, ["## The quadruped: the model it replaced against the shipped one, both with its best setting", "",
+                 f"`python benchmarks/explore_mild.py --quadruped`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 f"Via rest (self-corrected, the answer not refined), driving-corrected; before: {REPLACED}, "
+                 "choice: the shipped quadruped_small. The release evaluation's samples (seed 0). Gain: before - "
+                 "choice, its 95% bootstrap interval, samples better.", "",
+                 *paired_tables(summary, families)])
+
+
+def bodies() -> None:
+    from lart_mini.pipeline.evaluation import evaluate_bodies
+
+    torch.set_num_threads(2)
+    start = time.time()
+    model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
+    got = evaluate_bodies(model, samples=32, rest_driver=driver, **BEST)
+    append(OUT, ["## Bodies that are not the template's own, the human's best setting", "",
+                 f"`python benchmarks/explore_mild.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 "`evaluate_bodies` (32 seen samples each, seed 0) of the shipped lart_small with the best setting; "
+                 "the model it replaced: benchmarks/mirror_best.md.", "",
+                 *body_table(got)])
+
+
+if __name__ == "__main__":
+    {"--human": human, "--quadruped": quadruped, "--bodies": bodies}[sys.argv[1]]()
