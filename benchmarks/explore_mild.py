@@ -1,8 +1,8 @@
 """Milder exploring motions (`explore_mild`): the shipped models' best settings after the fine-tunes that used them.
 
-Session 30 fine-tuned the shipped human and quadruped models with three in four exploring
-motions scaled towards rest by a random factor (`TripletConfig.explore_mild`, data_gen.explore)
-and shipped each by the fine-tunes' rule, fixed before the runs (`benchmarks/init_mix.py`:
+Session 30 fine-tuned the shipped human and quadruped models twice each with three in four
+exploring motions scaled towards rest by a random factor (`TripletConfig.explore_mild`,
+data_gen.explore) and shipped each fine-tune by the fine-tunes' rule, fixed before the runs (`benchmarks/init_mix.py`:
 the argmin of the init_mix grid on 128 seed-1 seen samples must beat the start on them; the
 tables are in explore_mild.md). This scores the shipped models with each domain's best
 setting on the release evaluation's samples (seed 0, 128 per split):
@@ -10,11 +10,12 @@ setting on the release evaluation's samples (seed 0, 128 per split):
 - `--human`: `--via-rest --rigid --drive-correct --mirror` with the rest driver (the README's
   best), also onto the 6,890-vertex target (32 samples). Per split: PMD with its 95% bootstrap
   interval, posed targets and targets at rest, face normals, each family's ratio to no motion.
-  The model it replaced was scored with the same setting on the same samples in
-  benchmarks/mirror_best.md (not rerun here: half an hour of the 2-core CPU).
+  The model shipped before these fine-tunes (lart_small_v17) was scored with the same setting
+  on the same samples in benchmarks/mirror_best.md (not rerun here: a quarter of an hour more
+  of the 2-core CPU).
 - `--quadruped`: via rest (self-corrected, the answer not refined), driving-corrected (the
-  quadruped's best, benchmarks/drive_correct.md), the shipped model against the one it
-  replaced (`quadruped_small_v6`), paired.
+  quadruped's best, benchmarks/drive_correct.md), the shipped model against the one shipped
+  before these fine-tunes (`quadruped_small_v6`), paired.
 - `--bodies`: the bodies that are not the template's own (`evaluate_bodies`, 32 seen samples
   each) with the human's best setting.
 
@@ -100,7 +101,7 @@ def quadruped() -> None:
         summary.append(summary_row(split, both))
         families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
-    append(OUT, ["## The quadruped: the model it replaced against the shipped one, both with its best setting", "",
+    append(OUT, ["## The quadruped: the model before the fine-tunes against the shipped one, both with its best setting", "",
                  f"`python benchmarks/explore_mild.py --quadruped`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
                  f"Via rest (self-corrected, the answer not refined), driving-corrected; before: {REPLACED}, "
                  "choice: the shipped quadruped_small. The release evaluation's samples (seed 0). Gain: before - "
@@ -118,7 +119,7 @@ def bodies() -> None:
     append(OUT, ["## Bodies that are not the template's own, the human's best setting", "",
                  f"`python benchmarks/explore_mild.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
                  "`evaluate_bodies` (32 seen samples each, seed 0) of the shipped lart_small with the best setting; "
-                 "the model it replaced: benchmarks/mirror_best.md.", "",
+                 "lart_small_v17 with it: benchmarks/mirror_best.md.", "",
                  *body_table(got)])
 
 
