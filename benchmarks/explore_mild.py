@@ -21,7 +21,7 @@ setting on the release evaluation's samples (seed 0, 128 per split):
 
 The unseen split is reported, never chosen on.
 
-Run: python benchmarks/explore_mild.py --human, then --quadruped, --bodies
+Run: python benchmarks/explore_mild.py --human, then --quadruped [SPLITS] [THREADS], --bodies
 """
 from __future__ import annotations
 
@@ -82,10 +82,10 @@ def human() -> None:
                  "| family | samples | best / no motion |", "|---|---|---|", *families, ""])
 
 
-def quadruped() -> None:
+def quadruped(splits=("seen", "unseen"), threads: int = 2) -> None:
     from data_gen.domains import domain as domain_named
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(threads)
     start = time.time()
     models = {"before": load_pretrained(REPLACED), "chosen": load_pretrained("quadruped_small")}
     scale, rest = domain_named("quadruped").scale, rest_body("quadruped")
@@ -95,14 +95,14 @@ def quadruped() -> None:
                             driving_faces=t["driving_faces"], **QUADRUPED_BEST) for s in wanted}
 
     summary, families = [], []
-    for split in ("seen", "unseen"):
+    for split in splits:
         ds = TripletDataset(TripletConfig(split=split, frames=3, length=SAMPLES, seed=0, domain="quadruped"))
         both = paired(setting_rows(ds, answers, ["before", "chosen"]), "before", "chosen")
         summary.append(summary_row(split, both))
         families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
     append(OUT, ["## The quadruped: the model before the fine-tunes against the shipped one, both with its best setting", "",
-                 f"`python benchmarks/explore_mild.py --quadruped`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 f"`python benchmarks/explore_mild.py --quadruped {' '.join(splits)}`; {cpu_model()}, {threads} threads, {(time.time() - start) / 60:.1f} min. "
                  f"Via rest (self-corrected, the answer not refined), driving-corrected; before: {REPLACED}, "
                  "choice: the shipped quadruped_small. The release evaluation's samples (seed 0). Gain: before - "
                  "choice, its 95% bootstrap interval, samples better.", "",
@@ -124,4 +124,7 @@ def bodies() -> None:
 
 
 if __name__ == "__main__":
-    {"--human": human, "--quadruped": quadruped, "--bodies": bodies}[sys.argv[1]]()
+    if sys.argv[1] == "--quadruped" and len(sys.argv) > 2:  # some splits only, e.g. --quadruped unseen 1 (1 thread)
+        quadruped(tuple(a for a in sys.argv[2:] if not a.isdigit()), int(next((a for a in sys.argv[2:] if a.isdigit()), 2)))
+    else:
+        {"--human": human, "--quadruped": quadruped, "--bodies": bodies}[sys.argv[1]]()

@@ -35,15 +35,15 @@ def main(name: str = "lart_small") -> str:
         bow = next(r["families"]["bow"] for r in ev["results"] if r["split"] == "unseen")
         train = load_run_config(CONFIGS / f"{run}.json")[1]
         # the recipe: what the run was trained with, so the chain's changes read off one table
-        recipe = (f"{train.lr:g}", f"{1 - train.target_rest_prob:.2f}", train.seed,
-                  f"{train.init_mix:g}" if train.init_mix else "-")
+        recipe = (f"{train.lr:g}", f"{1 - train.target_rest_prob:.2f}", f"{train.explore_mild:g}" if train.explore_mild else "-",
+                  train.seed, f"{train.init_mix:g}" if train.init_mix else "-")
         rows.append((run, payload["step"], total, hours, pmd["seen"], pmd["unseen"],
                      bow["pmd"] / bow["no_motion_pmd"], recipe,
                      f" of {train.steps:,}" if payload["step"] < train.steps else ""))
     steps = np.array([r[2] for r in rows], dtype=float)
-    lines = ["| checkpoint | its steps x 4 | lr | posed targets | seed | init_mix | steps x 4 in all "
+    lines = ["| checkpoint | its steps x 4 | lr | posed targets | explore_mild | seed | init_mix | steps x 4 in all "
              "| CPU-hours in all | seen | unseen | bow, of no motion |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| `{r[0]}` | {r[1]:,}{r[8]} | {' | '.join(map(str, r[7]))} | {r[2]:,} | {r[3]:.2f} "
               f"| {r[4]:.2f} | {r[5]:.2f} | {r[6]:.3f} |" for r in rows]
     lines += ["", "| split | fit PMD = a steps^-b | steps x 4 for the target | for the paper's figure |",
@@ -65,7 +65,8 @@ if __name__ == "__main__":
                    "(PMD x 1e-4, release evaluation, 128 samples per split). Each row is one run of the "
                    "chain, trained from scratch (the first) or as a fine-tune of the row above, on "
                    "fresh samples (its seed), with the settings shown: the learning rate, the share "
-                   "of targets standing in a pose of their own rather than at rest, and the share of "
+                   "of targets standing in a pose of their own rather than at rest, the share of "
+                   "exploring motions scaled towards rest (`explore_mild`), and the share of "
                    "the start's weights mixed back into the release (`init_mix`); \"4,700 of 5,500\" "
                    "is a run stopped early for time (`stop_at`).\n\n" + text + "\n")
     print(text)

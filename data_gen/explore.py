@@ -11,10 +11,10 @@ combinations no family makes, appear in training, while no named unseen family d
 
 `TripletConfig(explore_prob=p)` mixes it into the train split (p of the samples), and
 `TripletConfig(explore_mild=q)` scales q of the exploring motions towards rest by a random
-factor (`scale`): at full reach these poses lie far from any test split's (no motion from
-the target's rest pose: 711 x 1e-4 PMD for the human's exploring samples, 109 for its seen
+factor (`scale`): at full reach these poses lie far from any test split's (the target left
+as it is errs 711 x 1e-4 PMD on the human's exploring training samples, 109 on its seen
 families' training samples; 133 and 16 for the quadruped), so a small model spends its
-capacity there. The unscaled rest keeps every range reached (rest, 0, lies within every
+capacity there. The unscaled remainder keeps every range reached (rest, 0, lies within every
 DOF's range, so a scaled motion's range is inside the unscaled one's).
 
 Dimensions: T frames.
