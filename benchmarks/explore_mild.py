@@ -16,12 +16,14 @@ setting on the release evaluation's samples (seed 0, 128 per split):
 - `--quadruped`: via rest (self-corrected, the answer not refined), driving-corrected (the
   quadruped's best, benchmarks/drive_correct.md), the shipped model against the one shipped
   before these fine-tunes (`quadruped_small_v6`), paired.
-- `--bodies`: the bodies that are not the template's own (`evaluate_bodies`, 32 seen samples
-  each) with the human's best setting.
+
+The bodies that are not the template's own, with the human's best setting, are
+`python benchmarks/mirror_best.py --bodies` (it scores whichever lart_small ships with that
+setting; not rerun with this one).
 
 The unseen split is reported, never chosen on.
 
-Run: python benchmarks/explore_mild.py --human, then --quadruped [SPLITS] [THREADS], --bodies
+Run: python benchmarks/explore_mild.py --human, then --quadruped [SPLITS] [THREADS]
 """
 from __future__ import annotations
 
@@ -38,7 +40,7 @@ from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER, rest_body
 # beside this script
-from release_pairs import (append, body_table, family_rows, mean, paired, paired_tables, setting_rows,
+from release_pairs import (append, family_rows, mean, paired, paired_tables, setting_rows,
                            summary_row)
 
 SAMPLES, SMPL_SAMPLES = 128, 32
@@ -109,22 +111,8 @@ def quadruped(splits=("seen", "unseen"), threads: int = 2) -> None:
                  *paired_tables(summary, families)])
 
 
-def bodies() -> None:
-    from lart_mini.pipeline.evaluation import evaluate_bodies
-
-    torch.set_num_threads(2)
-    start = time.time()
-    model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
-    got = evaluate_bodies(model, samples=32, rest_driver=driver, **BEST)
-    append(OUT, ["## Bodies that are not the template's own, the human's best setting", "",
-                 f"`python benchmarks/explore_mild.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
-                 "`evaluate_bodies` (32 seen samples each, seed 0) of the shipped lart_small with the best setting; "
-                 "lart_small_v17 with it: benchmarks/mirror_best.md.", "",
-                 *body_table(got)])
-
-
 if __name__ == "__main__":
     if sys.argv[1] == "--quadruped" and len(sys.argv) > 2:  # some splits only, e.g. --quadruped unseen 1 (1 thread)
         quadruped(tuple(a for a in sys.argv[2:] if not a.isdigit()), int(next((a for a in sys.argv[2:] if a.isdigit()), 2)))
     else:
-        {"--human": human, "--quadruped": quadruped, "--bodies": bodies}[sys.argv[1]]()
+        {"--human": human, "--quadruped": quadruped}[sys.argv[1]]()
