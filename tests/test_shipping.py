@@ -122,3 +122,19 @@ def test_the_ship_command_ships_and_answers_bad_input_with_a_clear_error(folders
     assert cli(["ship", "toy_next", "toy", "--config", str(draft), "--comment", "c"]) == 0
     assert "now toy_v1" in capsys.readouterr().out
     assert lineage("toy", configs) == ["toy_v1", "toy"]
+
+
+def test_a_run_started_from_the_candidate_before_it_shipped_still_finds_its_start(folders):
+    # ship rewrites the candidate (its init_from renamed), so the bytes a run that began from the
+    # candidate recorded are gone; the rewritten file keeps their digest for run_start
+    from lart_mini.pipeline.checkpoint import file_sha256
+    from lart_mini.pipeline.weight_mix import run_start
+
+    ckpts, configs, draft = folders
+    began_from = file_sha256(ckpts / "toy_next.pt")
+    (ckpts / "stray.pt").write_bytes(b"not a checkpoint")  # a foreign file beside them is passed over
+    ship("toy_next", "toy", draft, "toy_v1 fine-tuned.", ckpts, configs)
+    assert file_sha256(ckpts / "toy.pt") != began_from  # rewritten
+    assert run_start(str(ckpts / "toy_next.pt"), began_from) == ckpts / "toy.pt"
+    with pytest.raises(InputError, match="start is gone"):
+        run_start(str(ckpts / "toy_next.pt"), "0" * 64)

@@ -42,6 +42,11 @@ def checkpoint_path(path: str | Path) -> Path:
     return path if path.exists() or path.parent != Path(".") else shipped(str(path))
 
 
+#: The metrics key under which `ship` keeps a checkpoint's SHA-256 from before it rewrote the
+#: file (its init_from renamed), so runs that started from the older bytes still find it.
+SHA_BEFORE_SHIP = "sha256_before_ship"
+
+
 def file_sha256(path: str | Path) -> str:
     """The SHA-256 of a file's bytes, hex: which checkpoint a name stood for when it was read."""
     import hashlib

@@ -18,7 +18,7 @@ import torch
 
 from data_gen.atomic import atomic_open
 from lart_mini.meshes.validate import InputError
-from .checkpoint import CHECKPOINTS, config_of, read_checkpoint, train_settings_of
+from .checkpoint import CHECKPOINTS, SHA_BEFORE_SHIP, config_of, file_sha256, read_checkpoint, train_settings_of
 from .run_config import CONFIGS, load_run_config
 
 #: The files `lart-mini release` writes for one checkpoint name.
@@ -49,8 +49,10 @@ def ship(candidate: str, name: str, draft: str | Path, comment: str,
     Returns:
         The retired name (e.g. "lart_small_v14"), or None when nothing was shipped as `name` yet.
         The candidate's files become `name`'s, its init_from "`name`.pt" becomes the retired
-        name in the checkpoint, its evaluation and the new configs/`name`.json (written from
-        the draft with the release's init_mix); the old config's comment now says it is retired.
+        name in the checkpoint (which then records its file's SHA-256 before the rewrite, for
+        runs that started from the candidate), its evaluation and the new configs/`name`.json
+        (written from the draft with the release's init_mix); the old config's comment now
+        says it is retired.
 
     Raises:
         FileNotFoundError: a candidate file, or the draft, is missing.
@@ -91,6 +93,9 @@ def ship(candidate: str, name: str, draft: str | Path, comment: str,
     old_init = f"{name}.pt"
     new_init = f"{retired}.pt" if retired and shipped_tc.init_from == old_init else shipped_tc.init_from
     if new_init != shipped_tc.init_from:
+        # A run started from the candidate before it shipped recorded these bytes' digest;
+        # kept here, `run_start` still finds its start after the rewrite.
+        payload["metrics"][SHA_BEFORE_SHIP] = file_sha256(current[0])
         payload["metrics"]["train_config"]["init_from"] = new_init
         with atomic_open(current[0]) as fh:
             torch.save(payload, fh)

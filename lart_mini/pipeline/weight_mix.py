@@ -14,7 +14,8 @@ import torch
 
 from lart_mini.meshes.validate import InputError
 from lart_mini.network.model import LART
-from .checkpoint import checkpoint_path, file_sha256, load_model, read_checkpoint, train_settings_of
+from .checkpoint import (SHA_BEFORE_SHIP, CheckpointError, checkpoint_path, file_sha256, load_model,
+                         read_checkpoint, train_settings_of)
 from .run_config import TrainConfig
 
 
@@ -71,7 +72,8 @@ def run_start(init_from: str, sha256: str | None) -> Path:
     A fine-tune names its start, often a shipped name ("lart_small.pt"); when a newer model
     ships under that name (`lart-mini ship`), the start becomes a retired version beside it
     (lart_small_v17.pt). Runs record the start's SHA-256 (`training.train_model`): the file
-    with it, in the folder the name resolves to, is the start.
+    with it, in the folder the name resolves to, is the start; or the file that `ship` rewrote
+    from it (a start that was a candidate when the run began), which keeps the old digest.
 
     Args:
         init_from: the run's init_from. sha256: its recorded digest, or None (runs made
@@ -83,9 +85,17 @@ def run_start(init_from: str, sha256: str | None) -> Path:
     path = checkpoint_path(init_from)
     if sha256 is None or (path.is_file() and file_sha256(path) == sha256):
         return path
-    for candidate in sorted(path.parent.glob("*.pt")):
+    files = sorted(path.parent.glob("*.pt"))
+    for candidate in files:
         if file_sha256(candidate) == sha256:
             return candidate
+    # a start that shipped after the run began was rewritten by `ship`, which kept the old digest
+    for candidate in files:
+        try:
+            if read_checkpoint(candidate)["metrics"].get(SHA_BEFORE_SHIP) == sha256:
+                return candidate
+        except CheckpointError:  # a foreign or truncated .pt beside the checkpoints is not the start
+            continue
     raise InputError(f"the run started from {init_from} with SHA-256 {sha256[:12]}..., but {path} now holds "
                      f"another checkpoint and no .pt file in {path.parent} has that digest: the start is gone, "
                      f"so its weights cannot be mixed back")
