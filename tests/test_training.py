@@ -384,7 +384,7 @@ def test_a_lineage_trains_the_run_it_fine_tunes_from_first(tmp_path):
         want = (trained[k] + first["model"][k]) / 2 if v.is_floating_point() else trained[k]
         torch.testing.assert_close(v, want, msg=k)
     # the packaged chain behind the shipped checkpoint is whole: each config names the one before
-    assert lineage("lart_small") == ["lart_small_v2", "lart_small_v3", "lart_small_v4", "lart_small_v5", "lart_small_v6", "lart_small_v7", "lart_small_v8", "lart_small_v9", "lart_small_v10", "lart_small_v11", "lart_small_v12", "lart_small_v13", "lart_small_v14", "lart_small_v15", "lart_small_v16", "lart_small_v17", "lart_small_v18", "lart_small"]
+    assert lineage("lart_small") == ["lart_small_v2", "lart_small_v3", "lart_small_v4", "lart_small_v5", "lart_small_v6", "lart_small_v7", "lart_small_v8", "lart_small_v9", "lart_small_v10", "lart_small_v11", "lart_small_v12", "lart_small_v13", "lart_small_v14", "lart_small_v15", "lart_small_v16", "lart_small_v17", "lart_small_v18", "lart_small_v19", "lart_small"]
 
 
 def test_a_shipped_checkpoint_loads_by_name_with_or_without_its_suffix():
