@@ -23,7 +23,8 @@ setting; not rerun with this one).
 
 The unseen split is reported, never chosen on.
 
-Run: python benchmarks/explore_mild.py --human, then --quadruped [SPLITS] [THREADS]
+Run: python benchmarks/explore_mild.py --human, then --quadruped [SPLITS] [THREADS] [--before NAME]
+     (--before: the model compared with, quadruped_small_v6 unless named)
 """
 from __future__ import annotations
 
@@ -87,12 +88,13 @@ def human(out: Path = OUT, command: str = "`python benchmarks/explore_mild.py --
                  "| family | samples | best / no motion |", "|---|---|---|", *families, ""])
 
 
-def quadruped(splits=("seen", "unseen"), threads: int = 2) -> None:
+def quadruped(splits=("seen", "unseen"), threads: int = 2, before: str = REPLACED) -> None:
+    """The quadruped's best setting, `before` (a shipped name) against the shipped quadruped_small, paired."""
     from data_gen.domains import domain as domain_named
 
     torch.set_num_threads(threads)
     start = time.time()
-    models = {"before": load_pretrained(REPLACED), "chosen": load_pretrained("quadruped_small")}
+    models = {"before": load_pretrained(before), "chosen": load_pretrained("quadruped_small")}
     scale, rest = domain_named("quadruped").scale, rest_body("quadruped")
 
     def answers(t, wanted):
@@ -106,16 +108,21 @@ def quadruped(splits=("seen", "unseen"), threads: int = 2) -> None:
         summary.append(summary_row(split, both))
         families += family_rows(split, both, ("before", "chosen"))
         print(summary[-1], flush=True)
-    append(OUT, ["## The quadruped: the model before the fine-tunes against the shipped one, both with its best setting", "",
-                 f"`python benchmarks/explore_mild.py --quadruped {' '.join(splits)}`; {cpu_model()}, {threads} threads, {(time.time() - start) / 60:.1f} min. "
-                 f"Via rest (self-corrected, the answer not refined), driving-corrected; before: {REPLACED}, "
+    append(OUT, [f"## The quadruped: {before} against the shipped quadruped_small, both with its best setting", "",
+                 f"`python benchmarks/explore_mild.py --quadruped {' '.join(splits)}{'' if before == REPLACED else ' --before ' + before}`; {cpu_model()}, {threads} threads, {(time.time() - start) / 60:.1f} min. "
+                 f"Via rest (self-corrected, the answer not refined), driving-corrected; before: {before}, "
                  "choice: the shipped quadruped_small. The release evaluation's samples (seed 0). Gain: before - "
                  "choice, its 95% bootstrap interval, samples better.", "",
                  *paired_tables(summary, families)])
 
 
 if __name__ == "__main__":
-    if sys.argv[1] == "--quadruped" and len(sys.argv) > 2:  # some splits only, e.g. --quadruped unseen 1 (1 thread)
-        quadruped(tuple(a for a in sys.argv[2:] if not a.isdigit()), int(next((a for a in sys.argv[2:] if a.isdigit()), 2)))
+    if sys.argv[1] == "--quadruped" and len(sys.argv) > 2:
+        # some splits, threads, another model before: e.g. --quadruped unseen 1 --before quadruped_small_v8
+        args = sys.argv[2:]
+        before = args[args.index("--before") + 1] if "--before" in args else REPLACED
+        args = [a for a in args if a not in ("--before", before)]
+        quadruped(tuple(a for a in args if not a.isdigit()) or ("seen", "unseen"),
+                  int(next((a for a in args if a.isdigit()), 2)), before)
     else:
         {"--human": human, "--quadruped": quadruped}[sys.argv[1]]()
