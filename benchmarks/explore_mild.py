@@ -54,10 +54,10 @@ REPLACED = "quadruped_small_v6"
 
 
 def human(out: Path = OUT, command: str = "`python benchmarks/explore_mild.py --human`",
-          title: str = "## The human: the shipped lart_small with the best setting") -> None:
+          title: str = "## The human: the shipped lart_small with the best setting", threads: int = 2) -> None:
     """The shipped lart_small and rest driver with the best setting on the release's samples,
     appended to `out` under `title` (rest_driver_mild.py writes its own file with it)."""
-    torch.set_num_threads(2)
+    torch.set_num_threads(threads)
     start = time.time()
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
 
@@ -80,7 +80,7 @@ def human(out: Path = OUT, command: str = "`python benchmarks/explore_mild.py --
             families += family_rows(split, rows, ("best",))
         print(lines[-1], flush=True)
     append(out, [title, "",
-                 f"{command}; torch {torch.__version__}, 2 threads, {cpu_model()}, "
+                 f"{command}; torch {torch.__version__}, {threads} threads, {cpu_model()}, "
                  f"{(time.time() - start) / 60:.1f} min. `--via-rest --rigid --drive-correct --mirror` (rest driver "
                  "answering), the release evaluation's samples (seed 0). PMD x 1e-4 [95% bootstrap interval]; "
                  "face normals in degrees.", "",

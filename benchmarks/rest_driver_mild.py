@@ -20,7 +20,7 @@ on the release evaluation's samples (seed 0; `explore_mild.human`, written to th
 its 95% bootstrap interval, posed targets and targets at rest, face normals, each family's ratio
 to no motion. The unseen split is reported, never chosen on.
 
-Run: python benchmarks/rest_driver_mild.py --choose runs/s31/rest_mild/last.pt [THREADS], then --release
+Run: python benchmarks/rest_driver_mild.py --choose runs/s31/rest_mild/last.pt [THREADS], then --release [THREADS]
 """
 from __future__ import annotations
 
@@ -92,13 +92,13 @@ def choose(candidate: str, threads: int = 2) -> None:
     print("\n".join(text))
 
 
-def release() -> None:
+def release(threads: int = 2) -> None:
     human(OUT, "`python benchmarks/rest_driver_mild.py --release`", "## Release: the shipped lart_small and rest driver "
-          "with the best setting")
+          "with the best setting", threads)
 
 
 if __name__ == "__main__":
     if sys.argv[1] == "--choose":
         choose(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 2)
     else:
-        {"--release": release}[sys.argv[1]]()
+        {"--release": release}[sys.argv[1]](*(int(a) for a in sys.argv[2:3]))
