@@ -39,16 +39,13 @@ from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
 from explore_mild import BEST, human
+from mirror_best import vertices
 from release_pairs import setting_rows
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 OUT = Path(__file__).with_suffix(".md")
 CHOICE = Path(__file__).with_suffix(".json")
 SETTINGS = ("rest_driver_small", "candidate")
-
-
-def vertices(resolution: str) -> str:
-    return "1,200" if resolution == "small" else "6,890"
 
 
 def choose(candidate: str, threads: int = 2) -> None:
