@@ -13,7 +13,8 @@ The choice, by a rule written here before the run ended (`--choose CANDIDATE`): 
 that are not the release's (seed 1), 128 at 1,200 and 24 at 6,890 target vertices, the best
 setting with the shipped lart_small and either driver answering; the candidate ships if the
 mean over the two resolutions of its PMD relative to rest_driver_small's is below 1. Face normals
-are reported beside it.
+are reported beside it. (It ran before the candidate shipped: the rest_driver_small it names is
+now rest_driver_small_v3, and lart_small was the one shipped after its third explore_mild pass.)
 
 `--release` then scores the shipped lart_small and the shipped rest driver with the best setting
 on the release evaluation's samples (seed 0; `explore_mild.human`, written to this file): PMD with
