@@ -96,7 +96,9 @@ def release(threads: int = 2) -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1] == "--choose":
-        choose(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 2)
+    if sys.argv[1:2] == ["--choose"] and len(sys.argv) > 2:
+        choose(sys.argv[2], *map(int, sys.argv[3:4]))
+    elif sys.argv[1:2] == ["--release"]:
+        release(*map(int, sys.argv[2:3]))
     else:
-        {"--release": release}[sys.argv[1]](*(int(a) for a in sys.argv[2:3]))
+        sys.exit("usage: python benchmarks/rest_driver_mild.py --choose CANDIDATE [THREADS] | --release [THREADS]")

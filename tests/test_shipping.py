@@ -7,9 +7,10 @@ from helpers import TINY
 
 from lart_mini import LART, LARTConfig
 from lart_mini.meshes.validate import InputError
-from lart_mini.pipeline.checkpoint import read_checkpoint, save_checkpoint
+from lart_mini.pipeline.checkpoint import file_sha256, read_checkpoint, save_checkpoint
 from lart_mini.pipeline.run_config import TrainConfig, jsonable, lineage
 from lart_mini.pipeline.shipping import RELEASE_SUFFIXES, ship
+from lart_mini.pipeline.weight_mix import run_start
 
 
 def _release(folder, stem, seed, **train):
@@ -127,9 +128,6 @@ def test_the_ship_command_ships_and_answers_bad_input_with_a_clear_error(folders
 def test_a_run_started_from_the_candidate_before_it_shipped_still_finds_its_start(folders):
     # ship rewrites the candidate (its init_from renamed), so the bytes a run that began from the
     # candidate recorded are gone; the rewritten file keeps their digest for run_start
-    from lart_mini.pipeline.checkpoint import file_sha256
-    from lart_mini.pipeline.weight_mix import run_start
-
     ckpts, configs, draft = folders
     began_from = file_sha256(ckpts / "toy_next.pt")
     (ckpts / "stray.pt").write_bytes(b"not a checkpoint")  # a foreign file beside them is passed over
