@@ -16,12 +16,18 @@ mean over the two resolutions of its PMD relative to rest_driver_small's is belo
 are reported beside it. (It ran before the candidate shipped: the rest_driver_small it names is
 now rest_driver_small_v3, and lart_small was the one shipped after its third explore_mild pass.)
 
+The second pass (session 32's candidate: the shipped rest driver, itself the first pass, fine-tuned
+again 4,000 steps x 4 with explore_mild 0.75, lr 1e-4, seed 31) is chosen by the same rule on the
+same samples against the shipped driver it started from, and written to `--out
+benchmarks/rest_driver_mild2.md` so the first pass's record stays as it was.
+
 `--release` then scores the shipped lart_small and the shipped rest driver with the best setting
 on the release evaluation's samples (seed 0; `explore_mild.human`, written to this file): PMD with
 its 95% bootstrap interval, posed targets and targets at rest, face normals, each family's ratio
 to no motion. The unseen split is reported, never chosen on.
 
-Run: python benchmarks/rest_driver_mild.py --choose runs/s31/rest_mild/last.pt [THREADS], then --release [THREADS]
+Run: python benchmarks/rest_driver_mild.py --choose runs/s31/rest_mild/last.pt [THREADS], then --release [THREADS];
+the second pass: --choose runs/s32/rest_mild2/last.pt 1 --out benchmarks/rest_driver_mild2.md, then --release 1 --out ...
 """
 from __future__ import annotations
 
@@ -44,12 +50,12 @@ from mirror_best import vertices
 from release_pairs import setting_rows
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
-OUT = Path(__file__).with_suffix(".md")
-CHOICE = Path(__file__).with_suffix(".json")
+OUT = Path(__file__).resolve().with_suffix(".md")
 SETTINGS = ("rest_driver_small", "candidate")
 
 
-def choose(candidate: str, threads: int = 2) -> None:
+def choose(candidate: str, threads: int = 2, out: Path = OUT) -> None:
+    """The rule above; the table to `out`, the figures to `out` with .json."""
     torch.set_num_threads(threads)
     start = time.time()
     model = load_pretrained("lart_small")
@@ -71,12 +77,13 @@ def choose(candidate: str, threads: int = 2) -> None:
     chosen = "candidate" if score < 1 else "rest_driver_small"
     lines = [f"| {k} | " + " | ".join(f"{means[res][k] * 1e4:.3f} ({normals[res][k]:.2f} deg)" for res in means)
              + f" | {score if k == 'candidate' else 1:.3f}{' (chosen)' if k == chosen else ''} |" for k in SETTINGS]
-    CHOICE.write_text(json.dumps({"candidate": candidate, "chosen": chosen, "score": score, "means": means,
+    out.with_suffix(".json").write_text(json.dumps({"candidate": candidate, "chosen": chosen, "score": score, "means": means,
                                   "normals": normals, "better": better}, indent=1) + "\n")
     text = ["# The rest driver fine-tuned with milder exploring motions", "",
             "`benchmarks/rest_driver_mild.py` (its docstring states the rule). PMD x 1e-4.", "",
             "## The choice", "",
-            f"`python benchmarks/rest_driver_mild.py --choose {candidate}`; torch {torch.__version__}, {threads} "
+            f"`python benchmarks/rest_driver_mild.py --choose {candidate}"
+            f"{'' if out == OUT else ' --out ' + str(out.relative_to(OUT.parent.parent))}`; torch {torch.__version__}, {threads} "
             f"threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min. The human's seen split, samples of seed 1 "
             "(not the release's): " + ", ".join(f"{n} at {vertices(res)} target vertices" for res, n in CHOICE_SAMPLES.items())
             + ". The best setting (`--via-rest --rigid --drive-correct --mirror`) with the shipped lart_small, either "
@@ -86,19 +93,31 @@ def choose(candidate: str, threads: int = 2) -> None:
             "|---" * (len(means) + 2) + "|", *lines, "",
             "The candidate is better on " + ", ".join(f"{better[res]} of {CHOICE_SAMPLES[res]} at {vertices(res)}"
                                                       for res in means) + f". Chosen: **{chosen}**.", ""]
-    OUT.write_text("\n".join(text) + "\n")
+    out.write_text("\n".join(text) + "\n")
     print("\n".join(text))
 
 
-def release(threads: int = 2) -> None:
-    human(OUT, "`python benchmarks/rest_driver_mild.py --release`", "## Release: the shipped lart_small and rest driver "
-          "with the best setting", threads)
+def release(threads: int = 2, out: Path = OUT) -> None:
+    flag = "" if out == OUT else " --out " + str(out.relative_to(OUT.parent.parent))
+    human(out, f"`python benchmarks/rest_driver_mild.py --release{flag}`", "## Release: the shipped lart_small and "
+          "rest driver with the best setting", threads)
 
+
+USAGE = ("usage: python benchmarks/rest_driver_mild.py --choose CANDIDATE [THREADS] [--out FILE.md] "
+         "| --release [THREADS] [--out FILE.md]")
 
 if __name__ == "__main__":
-    if sys.argv[1:2] == ["--choose"] and len(sys.argv) > 2:
-        choose(sys.argv[2], *map(int, sys.argv[3:4]))
-    elif sys.argv[1:2] == ["--release"]:
-        release(*map(int, sys.argv[2:3]))
+    args = sys.argv[1:]
+    out = OUT
+    if "--out" in args:
+        at = args.index("--out")
+        if at + 1 >= len(args) or not args[at + 1].endswith(".md"):
+            sys.exit(USAGE)
+        out = Path(args[at + 1]).resolve()
+        del args[at:at + 2]
+    if args[:1] == ["--choose"] and len(args) in (2, 3):
+        choose(args[1], *map(int, args[2:3]), out=out)
+    elif args[:1] == ["--release"] and len(args) in (1, 2):
+        release(*map(int, args[1:2]), out=out)
     else:
-        sys.exit("usage: python benchmarks/rest_driver_mild.py --choose CANDIDATE [THREADS] | --release [THREADS]")
+        sys.exit(USAGE)
