@@ -75,7 +75,7 @@ def human(out: Path = OUT, command: str = "`python benchmarks/explore_mild.py --
         posed, rest = ([r for r in rows if r["at_rest"] == flag] for flag in (False, True))
         label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
         lines.append(f"| {label} | {samples} | {pmds.mean():.2f} [{lo:.2f}, {hi:.2f}] | {mean(posed, 'best') * 1e4:.2f} "
-                     f"| {mean(rest, 'best') * 1e4:.2f} | {mean(rows, 'normals best'):.1f} |")
+                     f"| {mean(rest, 'best') * 1e4:.2f} | {mean(rows, 'normals best'):.2f} |")
         if resolution == "small":
             families += family_rows(split, rows, ("best",))
         print(lines[-1], flush=True)
