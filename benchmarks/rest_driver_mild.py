@@ -19,7 +19,10 @@ now rest_driver_small_v3, and lart_small was the one shipped after its third exp
 The second pass (session 32's candidate: the shipped rest driver, itself the first pass, fine-tuned
 again 4,000 steps x 4 with explore_mild 0.75, lr 1e-4, seed 31) is chosen by the same rule on the
 same samples against the shipped driver it started from, and written to `--out
-benchmarks/rest_driver_mild2.md` so the first pass's record stays as it was.
+benchmarks/rest_driver_mild2.md` so the first pass's record stays as it was. It shipped; the third
+pass (the shipped driver fine-tuned again 3,000 steps x 4, explore_mild 0.75, lr 1e-4, seed 32)
+is chosen by the same rule against the driver it starts from, into `--out
+benchmarks/rest_driver_mild3.md`.
 
 `--release` then scores the shipped lart_small and the shipped rest driver with the best setting
 on the release evaluation's samples (seed 0; `explore_mild.human`, written to this file): PMD with
@@ -27,7 +30,8 @@ its 95% bootstrap interval, posed targets and targets at rest, face normals, eac
 to no motion. The unseen split is reported, never chosen on.
 
 Run: python benchmarks/rest_driver_mild.py --choose runs/s31/rest_mild/last.pt [THREADS], then --release [THREADS];
-the second pass: --choose runs/s32/rest_mild2/last.pt 1 --out benchmarks/rest_driver_mild2.md, then --release 1 --out ...
+the second pass: --choose runs/s32/rest_mild2/last.pt 1 --out benchmarks/rest_driver_mild2.md, then --release 1 --out ...;
+the third: --choose runs/s32/rest_mild3/last.pt 1 --out benchmarks/rest_driver_mild3.md
 """
 from __future__ import annotations
 
