@@ -116,15 +116,16 @@ def release() -> None:
                  *paired_tables(summary, families)])
 
 
-def bodies() -> None:
+def bodies(threads: int = 2) -> None:
     from lart_mini.pipeline.evaluation import evaluate_bodies
 
-    torch.set_num_threads(2)
+    torch.set_num_threads(threads)
     start = time.time()
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
     got = evaluate_bodies(model, samples=32, rest_driver=driver, mirror=True, **BEST)
     append(OUT, ["## Bodies that are not the template's own, the best setting mirror-averaged", "",
-                 f"`python benchmarks/mirror_best.py --bodies`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+                 f"`python benchmarks/mirror_best.py --bodies`; {cpu_model()}, {threads} threads, "
+                 f"{(time.time() - start) / 60:.1f} min. "
                  "`evaluate_bodies` (32 seen samples each, seed 0) with `mirror=True` on top of the best setting; "
                  "the same without it: benchmarks/drive_correct.md.", "",
                  *body_table(got)])
@@ -144,4 +145,9 @@ def cost() -> None:
 
 
 if __name__ == "__main__":
-    {"--choose": choose, "--release": release, "--bodies": bodies, "--cost": cost}[sys.argv[1]]()
+    if sys.argv[1:2] == ["--bodies"]:
+        bodies(*map(int, sys.argv[2:3]))
+    elif sys.argv[1:] in (["--choose"], ["--release"], ["--cost"]):
+        {"--choose": choose, "--release": release, "--cost": cost}[sys.argv[1]]()
+    else:
+        sys.exit("usage: python benchmarks/mirror_best.py --choose | --release | --bodies [THREADS] | --cost")
