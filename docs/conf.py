@@ -30,6 +30,7 @@ include_patterns = ["docs/**.md", "notebooks/[0-9][0-9]_*.ipynb", "data_gen/COVE
                     "benchmarks/explore_mild.md",
                     "benchmarks/rest_driver_mild.md",
                     "benchmarks/rest_driver_mild2.md",
+                    "benchmarks/rest_driver_mild3.md",
                     "benchmarks/init_mix.md",
                     "benchmarks/learning_curve.md", "benchmarks/lineage_soup.md"]
 # Pruned before the walk looks inside them (.venv alone holds thousands of files).
