@@ -81,8 +81,9 @@ def choose(candidate: str, threads: int = 2, out: Path = OUT) -> None:
     chosen = "candidate" if score < 1 else "rest_driver_small"
     lines = [f"| {k} | " + " | ".join(f"{means[res][k] * 1e4:.3f} ({normals[res][k]:.2f} deg)" for res in means)
              + f" | {score if k == 'candidate' else 1:.3f}{' (chosen)' if k == chosen else ''} |" for k in SETTINGS]
-    out.with_suffix(".json").write_text(json.dumps({"candidate": candidate, "chosen": chosen, "score": score, "means": means,
-                                  "normals": normals, "better": better}, indent=1) + "\n")
+    out.with_suffix(".json").write_text(json.dumps({"candidate": candidate, "chosen": chosen, "score": score,
+                                                    "means": means, "normals": normals, "better": better},
+                                                   indent=1) + "\n")
     text = ["# The rest driver fine-tuned with milder exploring motions", "",
             "`benchmarks/rest_driver_mild.py` (its docstring states the rule). PMD x 1e-4.", "",
             "## The choice", "",
