@@ -35,8 +35,9 @@ the third: --choose runs/s32/rest_mild3/last.pt 1 --out benchmarks/rest_driver_m
 """
 from __future__ import annotations
 
+import argparse
 import json
-import sys
+import os
 import time
 from pathlib import Path
 
@@ -87,8 +88,7 @@ def choose(candidate: str, threads: int = 2, out: Path = OUT) -> None:
     text = ["# The rest driver fine-tuned with milder exploring motions", "",
             "`benchmarks/rest_driver_mild.py` (its docstring states the rule). PMD x 1e-4.", "",
             "## The choice", "",
-            f"`python benchmarks/rest_driver_mild.py --choose {candidate}"
-            f"{'' if out == OUT else ' --out ' + str(out.relative_to(OUT.parent.parent))}`; torch {torch.__version__}, {threads} "
+            f"`python benchmarks/rest_driver_mild.py --choose {candidate}{out_flag(out)}`; torch {torch.__version__}, {threads} "
             f"threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min. The human's seen split, samples of seed 1 "
             "(not the release's): " + ", ".join(f"{n} at {vertices(res)} target vertices" for res, n in CHOICE_SAMPLES.items())
             + ". The best setting (`--via-rest --rigid --drive-correct --mirror`) with the shipped lart_small, either "
@@ -103,26 +103,28 @@ def choose(candidate: str, threads: int = 2, out: Path = OUT) -> None:
 
 
 def release(threads: int = 2, out: Path = OUT) -> None:
-    flag = "" if out == OUT else " --out " + str(out.relative_to(OUT.parent.parent))
-    human(out, f"`python benchmarks/rest_driver_mild.py --release{flag}`", "## Release: the shipped lart_small and "
-          "rest driver with the best setting", threads)
+    human(out, f"`python benchmarks/rest_driver_mild.py --release{out_flag(out)}`", "## Release: the shipped "
+          "lart_small and rest driver with the best setting", threads)
 
 
-USAGE = ("usage: python benchmarks/rest_driver_mild.py --choose CANDIDATE [THREADS] [--out FILE.md] "
-         "| --release [THREADS] [--out FILE.md]")
+def out_flag(out: Path) -> str:
+    """The `--out` part of the command a record names: empty for this script's own file, else the
+    path from the repository root (relpath, so a file outside it does not fail after the run)."""
+    return "" if out == OUT else f" --out {os.path.relpath(out, OUT.parent.parent)}"
+
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    out = OUT
-    if "--out" in args:
-        at = args.index("--out")
-        if at + 1 >= len(args) or not args[at + 1].endswith(".md"):
-            sys.exit(USAGE)
-        out = Path(args[at + 1]).resolve()
-        del args[at:at + 2]
-    if args[:1] == ["--choose"] and len(args) in (2, 3):
-        choose(args[1], *map(int, args[2:3]), out=out)
-    elif args[:1] == ["--release"] and len(args) in (1, 2):
-        release(*map(int, args[1:2]), out=out)
+    parser = argparse.ArgumentParser(description="The rest driver with milder exploring motions: choice, release.")
+    what = parser.add_mutually_exclusive_group(required=True)
+    what.add_argument("--choose", metavar="CANDIDATE", help="a candidate driver's checkpoint")
+    what.add_argument("--release", action="store_true")
+    parser.add_argument("threads", type=int, nargs="?", default=2)
+    parser.add_argument("--out", type=Path, default=OUT, help="the record to write (FILE.md, its .json beside it)")
+    args = parser.parse_args()
+    if args.out.suffix != ".md":
+        parser.error(f"--out must name a .md file, not {args.out}")
+    out = args.out.resolve()
+    if args.choose:
+        choose(args.choose, args.threads, out)
     else:
-        sys.exit(USAGE)
+        release(args.threads, out)
