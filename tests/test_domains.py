@@ -47,8 +47,9 @@ def test_domains_draw_different_samples_and_refuse_unknown_names():
 def test_committed_domain_configs_train_and_evaluate(name, tmp_path):
     model_config, train_config = load_run_config(resolve_config(f"{name}_small"))
     assert train_config.domain == name
+    # The shipped weights are not the tiny network's: no start, so nothing to mix back either.
     tc = replace(train_config, steps=2, batch_size=1, log_every=1, checkpoint_every=2, phase2_start=0.5,
-                 init_from=None)  # the shipped weights are not the tiny network's
+                 init_from=None, init_mix=0.0)
     ckpt = train(LARTConfig(**{**model_config.to_dict(), **TINY}), tc, tmp_path / "run", progress=False)
     model, payload = load_model(ckpt)
     assert payload["train_config"]["domain"] == name
