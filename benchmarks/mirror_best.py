@@ -145,9 +145,10 @@ def cost() -> None:
 
 
 if __name__ == "__main__":
+    plain = {"--choose": choose, "--release": release, "--cost": cost}  # the flags that take no argument
     if sys.argv[1:2] == ["--bodies"]:
         bodies(*map(int, sys.argv[2:3]))
-    elif sys.argv[1:] in (["--choose"], ["--release"], ["--cost"]):
-        {"--choose": choose, "--release": release, "--cost": cost}[sys.argv[1]]()
+    elif len(sys.argv) == 2 and sys.argv[1] in plain:
+        plain[sys.argv[1]]()
     else:
         sys.exit("usage: python benchmarks/mirror_best.py --choose | --release | --bodies [THREADS] | --cost")
