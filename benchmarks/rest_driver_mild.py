@@ -31,7 +31,7 @@ to no motion. The unseen split is reported, never chosen on.
 
 Run: python benchmarks/rest_driver_mild.py --choose runs/s31/rest_mild/last.pt [THREADS], then --release [THREADS];
 the second pass: --choose runs/s32/rest_mild2/last.pt 1 --out benchmarks/rest_driver_mild2.md, then --release 1 --out ...;
-the third: --choose runs/s32/rest_mild3/last.pt 1 --out benchmarks/rest_driver_mild3.md
+the third: --choose runs/s32/rest_mild3/last.pt 1 --out benchmarks/rest_driver_mild3.md, then --release 1 --out ...
 """
 from __future__ import annotations
 
