@@ -245,12 +245,12 @@ def test_the_shipped_rest_driver_errs_less_than_the_model_via_rest():
 
 
 def test_the_cli_takes_the_shipped_rest_driver_with_the_shipped_model_only():
-    from lart_mini.commands import _rest_driver
+    from lart_mini.commands.use import rest_driver_for
 
-    driver, name = _rest_driver("auto", "human", True, True)
+    driver, name = rest_driver_for("auto", "human", True, True)
     assert driver is not None and name == REST_DRIVER
-    assert _rest_driver("auto", "human", True, False) == (None, None)  # your own --checkpoint answers itself
-    assert _rest_driver("self", "human", True, True) == (None, None)
-    assert _rest_driver("auto", "hand", True, True) == (None, None)  # the human's driver only
-    assert _rest_driver("auto", "human", False, True) == (None, None)  # only with --via-rest
-    assert _rest_driver(REST_DRIVER, "human", True, False)[0] is not None  # named: taken with any model
+    assert rest_driver_for("auto", "human", True, False) == (None, None)  # your own --checkpoint answers itself
+    assert rest_driver_for("self", "human", True, True) == (None, None)
+    assert rest_driver_for("auto", "hand", True, True) == (None, None)  # the human's driver only
+    assert rest_driver_for("auto", "human", False, True) == (None, None)  # only with --via-rest
+    assert rest_driver_for(REST_DRIVER, "human", True, False)[0] is not None  # named: taken with any model
