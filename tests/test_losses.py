@@ -5,7 +5,8 @@ import math
 import pytest
 import torch
 
-from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
+from lart_mini.network.losses import (edge_loss, edge_vector_loss, laplacian_loss, latent_metric_loss, pmd,
+                                      reconstruction_loss)
 
 B, T, N, F, S = 2, 3, 11, 13, 5
 DTYPE = torch.float64
@@ -73,6 +74,44 @@ def test_edge_loss_zero_for_rigid_motion_and_three_for_doubling():
     assert edge_loss(rigid(target), target, faces).item() == pytest.approx(0, abs=1e-12)
     # Every edge twice as long: |2 - 1| per edge, 3 edges per face.
     assert edge_loss(2 * target, target, faces).item() == pytest.approx(3.0)
+
+
+def test_edge_vector_loss_matches_loop_and_vanishes_for_a_translated_copy():
+    pred, gt, ref = rand(B, T, N, 3, seed=11), rand(B, T, N, 3, seed=12), rand(B, N, 3, seed=13)
+    faces = random_faces(N, F)
+    total = 0.0
+    for b in range(B):
+        for t in range(T):
+            for f in faces.tolist():
+                for i, j in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
+                    e = [float(pred[b, t, i, k] - pred[b, t, j, k] - gt[b, t, i, k] + gt[b, t, j, k]) for k in range(3)]
+                    total += sum(x * x for x in e) / dist(ref[b, i], ref[b, j]) ** 2
+    assert edge_vector_loss(pred, gt, ref, faces).item() == pytest.approx(total / (B * T * F * 3))
+    per_sample = torch.stack([faces, random_faces(N, F, seed=1)])
+    assert edge_vector_loss(gt + rand(3, seed=14), gt, ref, per_sample).item() == pytest.approx(0, abs=1e-12)
+
+
+def test_edge_vector_loss_counts_a_twist_nearly_as_a_swing_where_pmd_hardly_does():
+    # A thin cylinder (radius 0.04 of its length 1) turned by a about its own axis (a twist)
+    # and about a cross axis (a swing).
+    u, h = torch.meshgrid(torch.linspace(0, 2 * math.pi, 13, dtype=DTYPE)[:-1], torch.linspace(-0.5, 0.5, 9, dtype=DTYPE),
+                          indexing="ij")
+    tube = torch.stack([0.04 * torch.cos(u), 0.04 * torch.sin(u), h], -1).reshape(-1, 3)  # (108, 3), axis z
+    ring = lambda k, r: (k % 12) * 9 + r  # noqa: E731
+    faces = torch.tensor([f for k in range(12) for r in range(8) for f in
+                          ((ring(k, r), ring(k + 1, r), ring(k, r + 1)), (ring(k + 1, r), ring(k + 1, r + 1), ring(k, r + 1)))])
+    a = 0.1
+    c, s = math.cos(a), math.sin(a)
+    twist = torch.tensor([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=DTYPE)
+    swing = torch.tensor([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=DTYPE)
+    ref = tube[None]
+    losses = [edge_vector_loss((tube @ r.T)[None, None], tube[None, None], ref, faces).item() for r in (twist, swing)]
+    # |R e - e|^2 = 2 (1 - cos a) |e|^2 at most: for an edge across the turn's axis
+    assert max(losses) <= 2 * (1 - c) + 1e-12
+    # a twist leaves the edges along the bone as they are, so it counts less, but within 3x
+    # of the swing; PMD counts it tens of times less on a limb this thin
+    pmds = [pmd((tube @ r.T)[None], tube[None]).item() for r in (twist, swing)]
+    assert losses[1] < 3 * losses[0] and pmds[1] > 20 * pmds[0]
 
 
 def metric_loss_loop(pred, start, end, alpha, idx):

@@ -5,7 +5,7 @@ import torch
 
 from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini import LART, LARTConfig
-from lart_mini.network.losses import pmd, reconstruction_loss
+from lart_mini.network.losses import edge_vector_loss, pmd, reconstruction_loss
 from lart_mini.pipeline.training import training_loss
 from lart_mini.network.vertex_subset import batch_subset, gather_vertices, ring_subset
 
@@ -123,6 +123,28 @@ def test_training_loss_on_a_subset_and_the_centred_reconstruction():
     model.config.reconstruction = "raw"
     raw = training_loss(model, shifted, False, gen())
     torch.testing.assert_close(raw["rec"], reconstruction_loss(pred, shifted["ground_truth"]), rtol=1e-5, atol=0)
+
+
+def test_the_deformation_term_joins_the_loss_only_with_a_weight_on_whole_and_subset_decodes():
+    torch.manual_seed(0)
+    model = LART(LARTConfig(**TINY))
+    items = TripletDataset(TripletConfig(split="train", length=2, seed=3))
+    batch = {k: torch.stack([items[0][k], items[1][k]]) for k in items[0]}
+    gen = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    for subset in (0, 300):
+        without = training_loss(model, batch, False, gen(), decode_vertices=subset)
+        assert "deformation" not in without
+        model.config.deformation_weight = 0.01
+        weighted = training_loss(model, batch, False, gen(), decode_vertices=subset)
+        model.config.deformation_weight = 0.0
+        assert weighted["deformation"] > 0
+        torch.testing.assert_close(weighted["total"], without["total"] + 0.01 * weighted["deformation"], rtol=1e-6, atol=0)
+    with torch.no_grad():
+        pred = model(batch["driving"], batch["target"])
+    model.config.deformation_weight = 1.0
+    whole = training_loss(model, batch, False, gen())
+    torch.testing.assert_close(whole["deformation"], edge_vector_loss(pred, batch["ground_truth"], batch["target"],
+                                                                      batch["target_faces"]), rtol=1e-5, atol=0)
 
 
 def test_directed_edges_are_every_face_edge_both_ways_for_numpy_and_torch():

@@ -15,7 +15,8 @@ from typing import Any
 OUTPUTS = ("offset", "absolute")
 RECONSTRUCTIONS = ("centred", "raw")
 #: Fields that shape training only, not the network (a fine-tune may change them).
-LOSS_FIELDS = ("reconstruction", "edge_weight", "laplacian_weight", "metric_weight", "metric_vertices")
+LOSS_FIELDS = ("reconstruction", "edge_weight", "laplacian_weight", "deformation_weight", "metric_weight",
+               "metric_vertices")
 NORM_WEIGHTS = ("density", "vertex")
 
 
@@ -74,6 +75,10 @@ class LARTConfig:
             it keeps the surface smooth where PMD does not look; `losses.laplacian_loss`).
             50 was chosen on the seen split: after 400 steps x 4 it gave PMD 68.8 x 1e-4 and
             a 23.3 degree normal error against 92.8 and 27.7 without it.
+        deformation_weight: every face edge's error as a vector, over its length squared
+            (`losses.edge_vector_loss`: a wrong turn counted by its angle, a twist of a limb
+            about its own bone as much as a swing, where PMD barely sees the twist). 0, the
+            default, leaves it out (every model shipped so far).
         metric_weight: latent metric regularisation (paper eq. 3-4); our default,
             not a number from the paper.
         metric_vertices: S, vertices sampled per step for the S x S distance matrices.
@@ -98,6 +103,7 @@ class LARTConfig:
     reconstruction: str = "centred"
     edge_weight: float = 5e-4
     laplacian_weight: float = 50.0
+    deformation_weight: float = 0.0
     metric_weight: float = 1e-3
     metric_vertices: int = 256
 

@@ -75,6 +75,49 @@ def edge_loss(pred: torch.Tensor, target: torch.Tensor, faces: torch.Tensor) -> 
     return (len_pred / len_target - 1).abs().sum(-1).mean()
 
 
+def edge_vector_loss(pred: torch.Tensor, gt: torch.Tensor, reference: torch.Tensor,
+                     faces: torch.Tensor) -> torch.Tensor:
+    """Squared error of every face edge as a vector, over its reference length squared.
+
+    PMD weights a wrong turn of a piece of surface by how far it moves the vertices: a limb
+    swung wrongly moves them far, a limb twisted about its own bone barely (an arm is about 4
+    cm thick), so a model trained on PMD alone leaves the arms twisted (benchmarks/where_errors.md:
+    17-21 degrees with the best setting, most of it twist) and their normals wrong. An edge
+    turned by a small angle a is off by up to a times its length: divided by that length, the
+    term counts a turn by its angle, blind to where the mesh stands. On a tube 0.04 as thick as
+    long, a twist of 0.1 rad scores 0.41 of a swing by as much (its edges along the bone do not
+    turn), where PMD gives it 0.015 (tests/test_losses.py).
+
+    Args:
+        pred: FloatTensor of shape (B, T, N, 3), metres.
+        gt: FloatTensor of the same shape, metres.
+        reference: FloatTensor of shape (B, N, 3): the mesh whose edge lengths normalise (the target).
+        faces: LongTensor of shape (F, 3) shared by the batch, or (B, F, 3) per sample.
+
+    Returns:
+        Scalar FloatTensor (radians squared, roughly: mean over batch, frames, faces and their 3 edges).
+    """
+    if pred.dim() != 4 or pred.shape[-1] != 3 or pred.shape != gt.shape:
+        raise ValueError(f"pred and gt must have one shape (B, T, N, 3), got {tuple(pred.shape)} "
+                         f"and {tuple(gt.shape)}")
+    B, T, N, _ = pred.shape
+    if reference.shape != (B, N, 3):
+        raise ValueError(f"reference must have shape (B, N, 3) = {(B, N, 3)}, got {tuple(reference.shape)}")
+    if faces.dim() == 2:
+        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
+    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
+        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
+
+    def edges(verts: torch.Tensor) -> torch.Tensor:  # (B, T', N, 3) -> (B, T', F, 3 edges, xyz)
+        Tv = verts.shape[1]
+        idx = faces.reshape(B, 1, -1, 1).expand(B, Tv, -1, 3)  # (B, T', F*3, 3)
+        corners = verts.gather(2, idx).view(B, Tv, -1, 3, 3)
+        return corners - corners.roll(-1, dims=3)  # edges 0-1, 1-2, 2-0
+
+    length2 = edges(reference[:, None]).square().sum(-1).clamp_min(1e-12)  # (B, 1, F, 3)
+    return ((edges(pred) - edges(gt)).square().sum(-1) / length2).mean()
+
+
 def _pairwise_distances(x: torch.Tensor) -> torch.Tensor:
     """Euclidean distance matrix with a zero (not NaN) gradient at zero distance.
 

@@ -25,7 +25,8 @@ import torch
 
 from lart_mini.meshes.validate import InputError
 from lart_mini.network.config import LOSS_FIELDS, LARTConfig
-from lart_mini.network.losses import edge_loss, laplacian_loss, latent_metric_loss, pmd, reconstruction_loss
+from lart_mini.network.losses import (edge_loss, edge_vector_loss, laplacian_loss, latent_metric_loss, pmd,
+                                      reconstruction_loss)
 from lart_mini.network.model import LART
 from lart_mini.network.vertex_subset import batch_subset, gather_vertices
 from .batches import StepBatches, _batch_stream, batch_for_step  # noqa: F401 (batch_for_step: notebook 08 imports it from here)
@@ -95,6 +96,9 @@ def training_loss(model: LART, batch: dict, metric: bool, generator: torch.Gener
     if cfg.laplacian_weight > 0:
         terms["laplacian"] = laplacian_loss(pred, gt, faces, complete)
         total = total + cfg.laplacian_weight * terms["laplacian"]
+    if cfg.deformation_weight > 0:
+        terms["deformation"] = edge_vector_loss(pred, gt, reference, faces)
+        total = total + cfg.deformation_weight * terms["deformation"]
     if metric and gt.shape[1] >= 2 and cfg.metric_weight > 0:
         B, S = pred.shape[0], pred.shape[2]
         alpha = torch.rand(B, generator=generator).to(target.device)
