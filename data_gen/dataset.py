@@ -40,6 +40,7 @@ TRAIN_IDENTITIES = 200
 _SHAPE_POOL_STREAM = 7  # seed-sequence tag of the training identity pool
 _STILL_STREAM = 11  # seed-sequence tag of the draw that stands the driving body at rest
 _MILD_STREAM = 13  # seed-sequence tag of the draws that scale exploring motions towards rest
+_SYNC_STREAM = 17  # seed-sequence tag of the draws that synchronise exploring motions' chains
 #: Window start times are drawn from [0, MAX_START) seconds of each motion.
 MAX_START = 4.0
 
@@ -62,6 +63,11 @@ class TripletConfig:
         explore_prob: train split only: the fraction of samples whose motion (and target
             pose) is an exploring motion that sweeps every DOF's range (`data_gen.explore`)
             instead of a seen family. 0 keeps the samples exactly as before it existed.
+        explore_mild: the fraction of exploring motions (driving and target pose, each)
+            scaled towards rest by a factor uniform in [0, 1].
+        explore_sync: the fraction of exploring motions (driving and target pose, each)
+            whose chains move as one (`data_gen.explore`, `sync`). 0 keeps the samples
+            exactly as before it existed.
         driving_rest_prob: the fraction of samples whose driving body stands at rest in every
             frame, so the ground truth is the target at rest: the task of bringing a posed
             target to rest (`lart_mini.pipeline.via_rest`). 0 keeps the samples exactly as
@@ -81,6 +87,7 @@ class TripletConfig:
     domain: str = "human"
     explore_prob: float = 0.0
     explore_mild: float = 0.0
+    explore_sync: float = 0.0
     driving_rest_prob: float = 0.0
 
     def __post_init__(self):
@@ -98,6 +105,8 @@ class TripletConfig:
             raise ValueError(f"explore_prob must be within [0, 1], got {self.explore_prob}")
         if not 0.0 <= self.explore_mild <= 1.0:
             raise ValueError(f"explore_mild must be within [0, 1], got {self.explore_mild}")
+        if not 0.0 <= self.explore_sync <= 1.0:
+            raise ValueError(f"explore_sync must be within [0, 1], got {self.explore_sync}")
         if not 0.0 <= self.driving_rest_prob <= 1.0:
             raise ValueError(f"driving_rest_prob must be within [0, 1], got {self.driving_rest_prob}")
         if self.explore_prob > 0 and self.split != "train":
@@ -190,6 +199,10 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     # driving motion explores): what varies between splits is the motion to transfer.
     target_motion = dom.sample_motion(rng, (EXPLORE,) if families == (EXPLORE,) else dom.seen)
     target_time = float(rng.uniform(0.0, MAX_START))
+    if families == (EXPLORE,) and config.explore_sync > 0:
+        sync = np.random.default_rng([config.seed, code, index, *dom.seed_tag, _SYNC_STREAM])
+        motion, target_motion = (type(m)(EXPLORE, {**m.params, "sync": True}) if sync.uniform() < config.explore_sync
+                                 else m for m in (motion, target_motion))
     if families == (EXPLORE,) and config.explore_mild > 0:
         # From a stream of its own, so every other draw stays what it was without it.
         mild = np.random.default_rng([config.seed, code, index, *dom.seed_tag, _MILD_STREAM])

@@ -17,6 +17,16 @@ families' training samples; 133 and 16 for the quadruped), so a small model spen
 capacity there. The unscaled remainder keeps every range reached (rest, 0, lies within every
 DOF's range, so a scaled motion's range is inside the unscaled one's).
 
+Independent DOFs rarely add up along a chain: the quadruped's head_turn turns neck1, neck2
+and the head together by up to 1.4 rad in all, a sum that exceeds 0.6 rad in 63% of its
+frames but in 4% of the training frames (explore_prob 0.5, explore_mild 0.75), though each
+DOF's range is covered. `TripletConfig(explore_sync=r)` draws r of the exploring motions
+synchronised (`sync`): each chain (`dof_chains`: a joint's DOF of a kind and its parent's
+DOF of the same kind, e.g. the neck's and the head's turn, a finger's three flexions; joined
+through parents, so a chain may branch: the hand's wrist flexion joins every finger's) moves
+as one, every DOF of it at the same fraction of its own range at every instant, so a chain
+bends, turns or curls through its whole reach. The ranges stay the DOFs' own.
+
 Dimensions: T frames.
 """
 from __future__ import annotations
@@ -28,35 +38,84 @@ EXPLORE = "explore"
 ACTIVE = 0.5               # probability that a DOF moves in a motion (else it stays at 0, rest)
 FREQUENCY = (0.15, 0.9)    # Hz; the seen families lie in 0.3-1.6 Hz
 HARMONICS = 3
+_SYNC_STREAM = 1  # seed-sequence tag of a synchronised motion's draws (the plain ones use the bare seed)
 
 
-def explore_dofs(t: np.ndarray, table: dict, seed: int, scale: float = 1.0) -> dict[str, np.ndarray]:
-    """DOF trajectories {"joint.dof": (T,) radians} at times t (T,) seconds, a pure function of `seed` and `scale`.
+def dof_chains(table: dict, names: tuple[str, ...], parents: tuple[int, ...]) -> tuple[tuple[str, ...], ...]:
+    """The DOF table's chains: "joint.kind" joins its parent joint's "parent.kind" where the table has both.
+
+    Args:
+        table: "joint.dof" -> (axis, (low, high) radians).
+        names, parents: the skeleton's joint names and parent indices (-1 for the root).
+    Returns: the chains, each a tuple of DOF names from the root end; every DOF of the table
+        lies in exactly one (most alone), in the table's order of each chain's first DOF.
+    """
+    parent_of = {n: (names[p] if p >= 0 else None) for n, p in zip(names, parents)}
+
+    def first(dof: str) -> str:
+        joint, kind = dof.split(".", 1)
+        up = f"{parent_of.get(joint)}.{kind}"
+        return first(up) if up in table else dof
+
+    chains: dict[str, list[str]] = {}
+    for dof in table:
+        chains.setdefault(first(dof), []).append(dof)
+    # from the root end: a parent precedes its child in the skeleton
+    depth = {n: 0 if p < 0 else None for n, p in zip(names, parents)}
+    for n, p in zip(names, parents):
+        if p >= 0:
+            depth[n] = depth[names[p]] + 1
+    return tuple(tuple(sorted(c, key=lambda d: depth[d.split(".", 1)[0]])) for c in chains.values())
+
+
+def _wave(rng: np.random.Generator, t: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """A sum of HARMONICS sinusoids around a random centre, with a random reach, clipped to [lo, hi]: (T,)."""
+    freq = rng.uniform(*FREQUENCY, size=HARMONICS)
+    phase = rng.uniform(0.0, 2 * np.pi, size=HARMONICS)
+    weight = rng.uniform(0.2, 1.0, size=HARMONICS)
+    centre = rng.uniform(lo, hi)
+    reach = rng.uniform(0.0, 1.0) * (hi - lo)
+    wave = np.sin(2 * np.pi * freq[:, None] * t[None] + phase[:, None])  # (HARMONICS, T)
+    x = (weight[:, None] * wave).sum(axis=0) / weight.sum()  # (T,) within [-1, 1]
+    # Clipping holds the limit for a while: the range's ends are reached often, not only
+    # at the peak of a rare sample.
+    return np.clip(centre + reach * x, lo, hi)
+
+
+def explore_dofs(t: np.ndarray, table: dict, seed: int, scale: float = 1.0, sync: bool = False,
+                 chains: tuple[tuple[str, ...], ...] = ()) -> dict[str, np.ndarray]:
+    """DOF trajectories {"joint.dof": (T,) radians} at times t (T,) seconds, a pure function of `seed`, `scale`, `sync`.
 
     Args:
         t: times (T,), seconds.
         table: the domain's DOF table, "joint.dof" -> (axis, (low, high) radians).
         seed: the motion's seed.
         scale: in [0, 1], every angle multiplied by it (1: the motion as drawn; 0: rest).
+        sync: move each of `chains` as one: a chain moves with probability ACTIVE, on one
+            wave s(t) in [-1, 1], and each of its DOFs is at s x its range's end on that side
+            of rest (s x high for s >= 0, -s x low otherwise). Draws from a stream of its own.
+        chains: the table's chains (`dof_chains`); only `sync` uses them.
     """
     if not 0.0 <= scale <= 1.0:
         raise ValueError(f"an exploring motion's scale must be within [0, 1], got {scale}")
+    if sync:
+        if sorted(d for c in chains for d in c) != sorted(table):
+            raise ValueError("a synchronised exploring motion needs chains that hold every DOF of the table once")
+        rng = np.random.default_rng([seed, _SYNC_STREAM])
+        out = {}
+        for chain in chains:
+            moves = rng.uniform() < ACTIVE
+            s = _wave(rng, t, -1.0, 1.0)
+            if moves:
+                out.update({d: scale * np.where(s >= 0, s * table[d][1][1], -s * table[d][1][0]) for d in chain})
+        return out
     rng = np.random.default_rng(seed)
     out = {}
     for name, (_, (lo, hi)) in table.items():  # the table's fixed order: the same draws every call
         moves = rng.uniform() < ACTIVE
-        freq = rng.uniform(*FREQUENCY, size=HARMONICS)
-        phase = rng.uniform(0.0, 2 * np.pi, size=HARMONICS)
-        weight = rng.uniform(0.2, 1.0, size=HARMONICS)
-        centre = rng.uniform(lo, hi)
-        reach = rng.uniform(0.0, 1.0) * (hi - lo)
-        if not moves:
-            continue
-        wave = np.sin(2 * np.pi * freq[:, None] * t[None] + phase[:, None])  # (HARMONICS, T)
-        x = (weight[:, None] * wave).sum(axis=0) / weight.sum()  # (T,) within [-1, 1]
-        # Clipping holds the limit for a while: the range's ends are reached often, not only
-        # at the peak of a rare sample.
-        out[name] = scale * np.clip(centre + reach * x, lo, hi)
+        wave = _wave(rng, t, lo, hi)
+        if moves:
+            out[name] = scale * wave
     return out
 
 

@@ -17,7 +17,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from .explore import EXPLORE, explore_dofs, sample_explore
+from .explore import EXPLORE, dof_chains, explore_dofs, sample_explore
 
 FPS = 30.0
 #: Parameter ranges of a sampled motion: amplitude factor, frequency factor (x the family's typical frequency).
@@ -65,7 +65,7 @@ class Motion:
 
     A body subclasses it with its own data as class keywords, e.g.
     ``class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS,
-    to_rotations=dofs_to_rotations)``.
+    to_rotations=dofs_to_rotations, joints=(JOINT_NAMES, PARENTS))``.
 
     Attributes:
         family: the family's name, e.g. "walk".
@@ -84,11 +84,17 @@ class Motion:
     dof_table: ClassVar[dict] = {}
     #: The families `sample` draws from by default (train and the seen split).
     seen: ClassVar[tuple[str, ...]] = ()
+    #: The DOF table's chains (`data_gen.explore.dof_chains`): what a synchronised exploring
+    #: motion moves as one.
+    chains: ClassVar[tuple[tuple[str, ...], ...]] = ()
 
     def __init_subclass__(cls, *, library: dict[str, Family], seen: tuple[str, ...], dof_table: dict,
-                          to_rotations: Callable[[dict[str, np.ndarray], int], np.ndarray], **kwargs):
+                          to_rotations: Callable[[dict[str, np.ndarray], int], np.ndarray],
+                          joints: tuple[tuple[str, ...], tuple[int, ...]], **kwargs):
+        """joints: the body's joint names and parent indices (-1 for the root), as its template's."""
         super().__init_subclass__(**kwargs)
         cls.library, cls.seen, cls.dof_table = library, tuple(seen), dof_table
+        cls.chains = dof_chains(dof_table, *joints)
         cls.to_rotations = staticmethod(to_rotations)
 
     @staticmethod
@@ -128,7 +134,7 @@ class Motion:
         """DOF trajectories {"joint.dof": (T,) radians} at times (T,) seconds."""
         times = np.asarray(times, dtype=np.float64)
         if self.family == EXPLORE:
-            return explore_dofs(times, self.dof_table, **self.params)
+            return explore_dofs(times, self.dof_table, chains=self.chains, **self.params)
         return self.library[self.family](times, **self.params)[0]
 
     def root_translation(self, times: np.ndarray) -> np.ndarray:

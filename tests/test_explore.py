@@ -153,3 +153,69 @@ def test_explore_mild_scales_only_exploring_motions_and_keeps_ground_truth_exact
     assert len(scales) >= 5 and 0 <= min(scales) and max(scales) <= 1 and max(scales) - min(scales) > 0.3
     with pytest.raises(ValueError, match="explore_mild"):
         TripletConfig(explore_mild=1.5)
+
+
+def test_dof_chains_hold_every_dof_once_from_the_root_end():
+    dom = domain("quadruped")
+    motion = dom.sample_motion(np.random.default_rng(0), (EXPLORE,))
+    chains = motion.chains
+    assert sorted(d for c in chains for d in c) == sorted(motion.dof_table)
+    assert ("neck1.turn", "neck2.turn", "head.turn") in chains
+    assert ("tail1.wag", "tail2.wag", "tail3.wag") in chains
+    assert ("pelvis.yaw",) in chains  # no parent of the pelvis yaws
+    # the human's hips join the pelvis's flexion: a chain may branch
+    human = domain("human").sample_motion(np.random.default_rng(0), (EXPLORE,)).chains
+    flex = next(c for c in human if "pelvis.flex" in c)
+    assert flex[0] == "pelvis.flex" and {"left_hip.flex", "left_knee.flex", "spine2.flex"} <= set(flex)
+
+
+@pytest.mark.parametrize("name", ["human", "hand", "quadruped"])
+def test_a_synchronised_motion_moves_each_chain_as_one_within_the_ranges(name):
+    dom = domain(name)
+    rng = np.random.default_rng(3)
+    moved = 0
+    for _ in range(12):
+        plain = dom.sample_motion(rng, (EXPLORE,))
+        sync = type(plain)(EXPLORE, {**plain.params, "sync": True})
+        d, again = sync.dofs(TIMES), sync.dofs(TIMES)
+        assert d.keys() == again.keys() and all(np.array_equal(d[k], again[k]) for k in d)
+        for chain in plain.chains:
+            if chain[0] not in d:
+                assert not any(k in d for k in chain)  # a chain moves whole or not at all
+                continue
+            moved += len(chain) > 1
+            # every DOF at the same fraction s of its own range's end on that side of rest
+            # (a DOF whose range ends at rest on that side stays there)
+            lo = np.array([plain.dof_table[k][1][0] for k in chain])[:, None]
+            hi = np.array([plain.dof_table[k][1][1] for k in chain])[:, None]
+            x = np.stack([d[k] for k in chain])  # (K, T)
+            assert (x >= lo - 1e-12).all() and (x <= hi + 1e-12).all()
+            frac = np.where(x >= 0, x / np.where(hi > 0, hi, 1), x / np.where(lo < 0, -lo, 1))
+            s = frac[np.abs(frac).argmax(axis=0), np.arange(x.shape[1])]  # (T,) the chain's shared s
+            expected = np.where(s >= 0, s * hi, -s * lo)
+            np.testing.assert_allclose(x, expected, atol=1e-12)
+    assert moved >= 6
+
+
+def test_explore_sync_changes_only_exploring_motions_and_keeps_ground_truth_exact():
+    base = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain="quadruped")
+    sync = replace(base, explore_sync=1.0)
+    dom = domain("quadruped")
+    synced = 0
+    for i in range(16):
+        a, b = make_triplet(base, i), make_triplet(sync, i)
+        for key in ("family", "start", "target_shape", "driving_shape", "target_at_rest"):
+            assert a.info[key] == b.info[key], key
+        if a.info["family"] != EXPLORE:
+            np.testing.assert_array_equal(a.ground_truth, b.ground_truth)
+            continue
+        synced += 1
+        assert b.info["params"] == {**a.info["params"], "sync": True}
+        shape_b = type(dom.sample_shape(np.random.default_rng(0)))(**b.info["target_shape"])
+        motion = type(dom.sample_motion(np.random.default_rng(0), (EXPLORE,)))(EXPLORE, b.info["params"])
+        times = frame_times(sync.frames, b.info["start"], sync.frame_step)
+        np.testing.assert_array_equal(b.ground_truth, centre(dom.pose(dom.template("small"), shape_b, motion, times)))
+        assert not np.array_equal(a.ground_truth, b.ground_truth)
+    assert synced >= 4
+    with pytest.raises(ValueError, match="explore_sync"):
+        TripletConfig(explore_sync=-0.1)

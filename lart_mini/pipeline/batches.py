@@ -20,7 +20,7 @@ def _datasets(tc: TrainConfig):
     base = TripletConfig(split="train", frames=tc.frames, driving_resolution=tc.resolution,
                          target_resolution=tc.resolution, target_rest_prob=tc.target_rest_prob, seed=tc.seed,
                          domain=tc.domain, explore_prob=tc.explore_prob, explore_mild=tc.explore_mild,
-                         driving_rest_prob=tc.driving_rest_prob)
+                         explore_sync=tc.explore_sync, driving_rest_prob=tc.driving_rest_prob)
     return TripletDataset(base), TripletDataset(replace(base, frame_step=tc.phase2_frame_step))
 
 

@@ -37,6 +37,8 @@ class TrainConfig:
             (data_gen.explore) instead of a seen family; the rest are seen families.
         explore_mild: fraction of those exploring motions scaled towards rest by a random
             factor (see TripletConfig).
+        explore_sync: fraction of those exploring motions whose DOF chains move as one, a
+            neck and head turning together, a leg flexing at every joint (see TripletConfig).
         driving_rest_prob: fraction of training samples whose driving body stands at rest,
             so the target is to be brought to rest (see TripletConfig; an unposer's training).
         decode_vertices: S > 0 decodes only S target vertices per sample and step (whole
@@ -68,6 +70,7 @@ class TrainConfig:
     domain: str = "human"
     explore_prob: float = 0.0
     explore_mild: float = 0.0
+    explore_sync: float = 0.0
     driving_rest_prob: float = 0.0
     decode_vertices: int = 0
     init_from: str | None = None

@@ -16,7 +16,7 @@ from ...dofs import compose_rotations
 from ...motions import raised_cosine
 from ...pose import posing
 from .shape import shaped_rest
-from .template import FINGER_GEOMETRY, FINGERS, JOINT_NAMES, THUMB_DIR, J, finger_dir, unit
+from .template import FINGER_GEOMETRY, FINGERS, JOINT_NAMES, PARENTS, THUMB_DIR, J, finger_dir, unit
 
 
 def _bend_axis(direction, towards) -> np.ndarray:
@@ -174,7 +174,8 @@ SEEN_FAMILIES = ("fist", "point", "spread", "wave", "pinch", "tap")
 UNSEEN_FAMILIES = ("count", "grasp")
 
 
-class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations):
+class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations,
+             joints=(JOINT_NAMES, PARENTS)):
     """One sampled hand motion: a family of FAMILIES and its parameters (amp, freq Hz, phase rad, side +-1)."""
 
 

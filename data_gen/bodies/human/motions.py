@@ -22,7 +22,7 @@ from ...dofs import compose_rotations, mirrored_dofs
 from ...motions import raised_cosine
 from ...pose import posing
 from .shape import shaped_rest
-from .template import JOINT_INDEX, JOINT_NAMES
+from .template import JOINT_INDEX, JOINT_NAMES, PARENTS
 
 _S = np.sqrt(0.5)
 
@@ -278,7 +278,8 @@ SEEN_FAMILIES = ("walk", "run", "jumping_jacks", "squat", "wave", "punch", "arm_
 UNSEEN_FAMILIES = ("kick", "bow", "jump")
 
 
-class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations):
+class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations,
+             joints=(JOINT_NAMES, PARENTS)):
     """One sampled human motion: a family of FAMILIES and its parameters (amp, freq Hz, phase rad, side +-1)."""
 
 

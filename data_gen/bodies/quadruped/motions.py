@@ -16,7 +16,7 @@ from ...dofs import compose_rotations, mirrored_dofs
 from ...motions import raised_cosine
 from ...pose import posing
 from .shape import shaped_rest
-from .template import JOINT_INDEX, JOINT_NAMES, MEAN_WITHERS
+from .template import JOINT_INDEX, JOINT_NAMES, MEAN_WITHERS, PARENTS
 
 _X, _Y, _Z, _NX, _NY, _NZ = (1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0), (0, -1, 0), (0, 0, -1)
 # (joint, dof) -> (axis for the LEFT side / the midline, (low, high) radians); a positive angle
@@ -149,7 +149,8 @@ SEEN_FAMILIES = ("walk", "trot", "sit", "tail_wag")
 UNSEEN_FAMILIES = ("gallop", "head_turn")
 
 
-class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations):
+class Motion(generic.Motion, library=FAMILIES, seen=SEEN_FAMILIES, dof_table=DOFS, to_rotations=dofs_to_rotations,
+             joints=(JOINT_NAMES, PARENTS)):
     """One sampled quadruped motion: a family of FAMILIES and its parameters (amp, freq Hz, phase rad, side +-1)."""
 
 
