@@ -18,8 +18,8 @@ capacity there. The unscaled remainder keeps every range reached (rest, 0, lies 
 DOF's range, so a scaled motion's range is inside the unscaled one's).
 
 Independent DOFs rarely add up along a chain: the quadruped's head_turn turns neck1, neck2
-and the head together by up to 1.4 rad in all, a sum that exceeds 0.6 rad in 63% of its
-frames but in 4% of the training frames (explore_prob 0.5, explore_mild 0.75), though each
+and the head together by up to 1.4 rad in all, a sum that exceeds 0.6 rad in 64% of its
+frames but in 3% of the training frames (explore_prob 0.5, explore_mild 0.75), though each
 DOF's range is covered. `TripletConfig(explore_sync=r)` draws r of the exploring motions
 synchronised (`sync`): each chain (`dof_chains`: a joint's DOF of a kind and its parent's
 DOF of the same kind, e.g. the neck's and the head's turn, a finger's three flexions; joined
