@@ -129,27 +129,33 @@ def test_a_scaled_exploring_motion_is_its_angles_times_the_scale_and_scale_is_ch
         type(motion)(EXPLORE, {**motion.params, "scale": 1.5}).dofs(TIMES)
 
 
-def test_explore_mild_scales_only_exploring_motions_and_keeps_ground_truth_exact():
-    base = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain="quadruped")
-    mild = replace(base, explore_mild=1.0)
-    dom = domain("quadruped")
-    scales = []
-    for i in range(24):
-        a, b = make_triplet(base, i), make_triplet(mild, i)
+def _exploring_pairs(variant: TripletConfig, samples: int):
+    """(plain, variant) triplets of each exploring sample of `variant` against it with explore_mild and
+    explore_sync at 0, after checking every other sample is unchanged, and the variant's ground truth
+    is its target shape posed with its motion, exactly."""
+    base = replace(variant, explore_mild=0.0, explore_sync=0.0)
+    dom = domain(variant.domain)
+    for i in range(samples):
+        a, b = make_triplet(base, i), make_triplet(variant, i)
         # the same sample otherwise: family, shapes, window start, target at rest or not
         for key in ("family", "start", "target_shape", "driving_shape", "target_at_rest"):
             assert a.info[key] == b.info[key], key
         if a.info["family"] != EXPLORE:
             np.testing.assert_array_equal(a.ground_truth, b.ground_truth)
             continue
-        scale = b.info["params"]["scale"]
-        scales.append(scale)
-        assert {k: v for k, v in b.info["params"].items() if k != "scale"} == a.info["params"]
-        # ground truth: the target's shape posed with the scaled motion, exactly
         shape_b = type(dom.sample_shape(np.random.default_rng(0)))(**b.info["target_shape"])
         motion = type(dom.sample_motion(np.random.default_rng(0), (EXPLORE,)))(EXPLORE, b.info["params"])
-        times = frame_times(mild.frames, b.info["start"], mild.frame_step)
+        times = frame_times(variant.frames, b.info["start"], variant.frame_step)
         np.testing.assert_array_equal(b.ground_truth, centre(dom.pose(dom.template("small"), shape_b, motion, times)))
+        yield a, b
+
+
+def test_explore_mild_scales_only_exploring_motions_and_keeps_ground_truth_exact():
+    mild = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain="quadruped", explore_mild=1.0)
+    scales = []
+    for a, b in _exploring_pairs(mild, 24):
+        scales.append(b.info["params"]["scale"])
+        assert {k: v for k, v in b.info["params"].items() if k != "scale"} == a.info["params"]
     assert len(scales) >= 5 and 0 <= min(scales) and max(scales) <= 1 and max(scales) - min(scales) > 0.3
     with pytest.raises(ValueError, match="explore_mild"):
         TripletConfig(explore_mild=1.5)
@@ -198,23 +204,11 @@ def test_a_synchronised_motion_moves_each_chain_as_one_within_the_ranges(name):
 
 
 def test_explore_sync_changes_only_exploring_motions_and_keeps_ground_truth_exact():
-    base = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain="quadruped")
-    sync = replace(base, explore_sync=1.0)
-    dom = domain("quadruped")
+    sync = TripletConfig(split="train", explore_prob=0.5, shuffle=False, domain="quadruped", explore_sync=1.0)
     synced = 0
-    for i in range(16):
-        a, b = make_triplet(base, i), make_triplet(sync, i)
-        for key in ("family", "start", "target_shape", "driving_shape", "target_at_rest"):
-            assert a.info[key] == b.info[key], key
-        if a.info["family"] != EXPLORE:
-            np.testing.assert_array_equal(a.ground_truth, b.ground_truth)
-            continue
+    for a, b in _exploring_pairs(sync, 16):
         synced += 1
         assert b.info["params"] == {**a.info["params"], "sync": True}
-        shape_b = type(dom.sample_shape(np.random.default_rng(0)))(**b.info["target_shape"])
-        motion = type(dom.sample_motion(np.random.default_rng(0), (EXPLORE,)))(EXPLORE, b.info["params"])
-        times = frame_times(sync.frames, b.info["start"], sync.frame_step)
-        np.testing.assert_array_equal(b.ground_truth, centre(dom.pose(dom.template("small"), shape_b, motion, times)))
         assert not np.array_equal(a.ground_truth, b.ground_truth)
     assert synced >= 4
     with pytest.raises(ValueError, match="explore_sync"):

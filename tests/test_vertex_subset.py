@@ -100,12 +100,21 @@ def test_a_target_prepared_for_a_subset_equals_the_whole_preparation_cut_down():
         torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-12)
 
 
-def test_training_loss_on_a_subset_and_the_centred_reconstruction():
+def _tiny_model_and_batch():
+    """A tiny LART (seeded) and a batch of two training samples."""
     torch.manual_seed(0)
     model = LART(LARTConfig(**TINY))
-    batch = TripletDataset(TripletConfig(split="train", length=2, seed=3))
-    batch = {k: torch.stack([batch[0][k], batch[1][k]]) for k in batch[0]}
-    gen = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    items = TripletDataset(TripletConfig(split="train", length=2, seed=3))
+    return model, {k: torch.stack([items[0][k], items[1][k]]) for k in items[0]}
+
+
+def _gen() -> torch.Generator:
+    return torch.Generator().manual_seed(5)
+
+
+def test_training_loss_on_a_subset_and_the_centred_reconstruction():
+    model, batch = _tiny_model_and_batch()
+    gen = _gen
     every = training_loss(model, batch, True, gen(), decode_vertices=0)
     # S >= N2 is "every vertex"
     torch.testing.assert_close(training_loss(model, batch, True, gen(), decode_vertices=10**6)["total"],
@@ -126,11 +135,8 @@ def test_training_loss_on_a_subset_and_the_centred_reconstruction():
 
 
 def test_the_deformation_term_joins_the_loss_only_with_a_weight_on_whole_and_subset_decodes():
-    torch.manual_seed(0)
-    model = LART(LARTConfig(**TINY))
-    items = TripletDataset(TripletConfig(split="train", length=2, seed=3))
-    batch = {k: torch.stack([items[0][k], items[1][k]]) for k in items[0]}
-    gen = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    model, batch = _tiny_model_and_batch()
+    gen = _gen
     for subset in (0, 300):
         without = training_loss(model, batch, False, gen(), decode_vertices=subset)
         assert "deformation" not in without
