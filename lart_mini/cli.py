@@ -72,6 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="score the answer refined as rigidly as possible towards the target's own surface")
     e.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)
     e.add_argument("--drive-correct", action="store_true", help=DRIVE_CORRECT_HELP)
+    e.add_argument("--twist", action="store_true",
+                   help="score the answer with every limb-like piece turned further about its own axis (last)")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -135,6 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="refine every frame as rigidly as possible towards the target's own surface: smoother skin, less error")
     tr.add_argument("--rest-driver", default="auto", help=REST_DRIVER_HELP)
     tr.add_argument("--drive-correct", action="store_true", help=DRIVE_CORRECT_HELP)
+    tr.add_argument("--twist", action="store_true",
+                    help="last, turn every limb-like piece of the answer further about its own axis (the model "
+                         "under-twists limbs): slightly truer face normals")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

@@ -87,15 +87,17 @@ def evaluate(args) -> int:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
                                     self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
-                                    rest_driver=driver, drive_correct=args.drive_correct)
+                                    rest_driver=driver, drive_correct=args.drive_correct, twist=args.twist)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
                                        mirror=args.mirror, self_correct=args.self_correct, via_rest=args.via_rest,
-                                       rigid=args.rigid, rest_driver=driver, drive_correct=args.drive_correct)
+                                       rigid=args.rigid, rest_driver=driver, drive_correct=args.drive_correct,
+                                       twist=args.twist)
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
                                  ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid),
-                                 ("fed the driving-corrected motion", args.drive_correct)) if on]
+                                 ("fed the driving-corrected motion", args.drive_correct),
+                                 ("limbs turned further about their axes", args.twist)) if on]
     if driver is not None:
         how.append(f"answered by the rest driver {driver_name}")
     print(f"checkpoint {path} (step {payload['step']}){''.join(', ' + word for word in how)}")
@@ -105,7 +107,7 @@ def evaluate(args) -> int:
                                                "mirror": args.mirror, "self_correct": args.self_correct,
                                                "via_rest": args.via_rest, "rigid": args.rigid,
                                                "rest_driver": driver_name, "drive_correct": args.drive_correct,
-                                               **result}, indent=2))
+                                               "twist": args.twist, **result}, indent=2))
     return 0
 
 

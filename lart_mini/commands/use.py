@@ -90,7 +90,7 @@ def transfer(args) -> int:
                       target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None,
                       rest_driver=rest_driver_for(args.rest_driver, args.domain, args.via_rest,
                                                args.checkpoint is None)[0],
-                      drive_correct=args.drive_correct, driving_faces=driving_faces).numpy()
+                      drive_correct=args.drive_correct, driving_faces=driving_faces, twist=args.twist).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

@@ -22,6 +22,7 @@ from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
 from .self_correct import SelfCorrected
+from .twist import TwistGain
 from .via_rest import UNPOSE_ALPHA, answer_setting, rest_body, via_rest as blend_via_rest
 
 
@@ -60,7 +61,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human", mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-             rest_driver: LART | None = None, drive_correct: bool = False) -> dict:
+             rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -82,6 +83,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             surface (`lart_mini.pipeline.rigid`; after the others).
         drive_correct: feed the model the driving sequence corrected by its error on the driving
             body (`lart_mini.pipeline.drive_correct`, with every option above), as `transfer` does.
+        twist: score the answer with every elongated piece turned further about its own axis
+            (`lart_mini.pipeline.twist`; last of all), as `transfer` does.
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -116,12 +119,14 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
                 # faces differ per sample (re-indexed to each sample's shuffled vertex order)
                 refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
                 pred = run(driving, target, refiners, [it["driving_faces"] for it in items])
+                if twist:
+                    pred = torch.stack([TwistGain(tg, it["target_faces"])(p) for tg, p, it in zip(target, pred, items)])
             else:  # one sample at a time: transfer takes one set of faces, and builds its refiner once
                 pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
                                              self_correct=self_correct, via_rest=via_rest, rigid=rigid,
                                              target_faces=it["target_faces"], rest=rest_body(domain),
                                              rest_driver=rest_driver, drive_correct=drive_correct,
-                                             driving_faces=it["driving_faces"])
+                                             driving_faces=it["driving_faces"], twist=twist)
                                     for d, tg, it in zip(driving, target, items)])
         for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
@@ -213,7 +218,7 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
                     self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-                    rest_driver: LART | None = None, drive_correct: bool = False) -> dict:
+                    rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
@@ -221,7 +226,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
     original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`, `via_rest`, `rigid`, `rest_driver`, `drive_correct`: as `evaluate`.
+    `self_correct`, `via_rest`, `rigid`, `rest_driver`, `drive_correct`, `twist`: as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
@@ -237,6 +242,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
             refiners = [RigidRefiner(it["target"], it["target_faces"])] if rigid or via_rest else None
             pred = None if model is None else run(it["driving"][None], it["target"][None], refiners,
                                                   [it["driving_faces"]])[0]
+            if pred is not None and twist:
+                pred = TwistGain(it["target"], it["target_faces"])(pred)
             rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                 keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **_summary(rows, model is not None)}
@@ -246,7 +253,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
                        smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
                        via_rest: bool = False, rigid: bool = False, rest_driver: LART | None = None,
-                       drive_correct: bool = False) -> dict:
+                       drive_correct: bool = False, twist: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
@@ -255,10 +262,11 @@ def release_evaluation(model: LART, domain: str = "human", samples: int = 128, b
     `self_correct`, `via_rest`, `rigid`: all of it for the model's mirror average
     (`lart_mini.pipeline.mirror`), self-corrected (`lart_mini.pipeline.self_correct`), blended
     via the target at rest (`lart_mini.pipeline.via_rest`), rigidly refined
-    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`, `drive_correct`: as `evaluate`.
+    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`, `drive_correct`, `twist`:
+    as `evaluate`.
     """
     how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid,
-           "rest_driver": rest_driver, "drive_correct": drive_correct}
+           "rest_driver": rest_driver, "drive_correct": drive_correct, "twist": twist}
     out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":

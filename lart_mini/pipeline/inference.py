@@ -17,6 +17,7 @@ from .drive_correct import drive_corrected
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
+from .twist import TwistGain
 from .via_rest import UNPOSE_ALPHA, answer_setting, rest_body, via_rest as blend_via_rest
 from .windows import encode_driving, transfer_encoded
 
@@ -63,7 +64,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
              scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False, target_faces=None,
              rest: torch.Tensor | None = None, rest_driver: LART | None = None, drive_correct: bool = False,
-             driving_faces=None) -> torch.Tensor:
+             driving_faces=None, twist: bool = False) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -119,13 +120,17 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             onto the driving body. With `via_rest` or `rigid` it needs `driving_faces`.
         driving_faces: int array or LongTensor of shape (F1, 3), the driving mesh's triangles
             (for `drive_correct` with `via_rest` or `rigid`).
+        twist: last, turn every elongated piece of the answer further about its own long axis
+            (`lart_mini.pipeline.twist`, gain `twist.GAIN`): the model under-twists limbs, which
+            PMD hardly sees and the face normals do. Needs `target_faces`; chosen on top of the
+            best setting, where it betters the normals a little (benchmarks/twist_gain.md).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
         on the target's bounding-box centre, in the target's units. A sequence of at most
         `window` frames gives exactly `model(driving, target)` (`MirrorAveraged(model)`
         with `mirror`, `SelfCorrected(...)` of it with `self_correct`), blended `via_rest`, `rigid` refined,
-        fed the corrected driving sequence with `drive_correct`.
+        fed the corrected driving sequence with `drive_correct`, turned with `twist`.
 
     Raises:
         InputError: a malformed, non-finite, empty or zero-extent input (the message
@@ -143,9 +148,9 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     if driving.shape[0] != target.shape[0]:
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
-    if rigid or via_rest:  # before the model runs, so a bad mesh costs nothing
+    if rigid or via_rest or twist:  # before the model runs, so a bad mesh costs nothing
         if target_faces is None:
-            option = "rigid refinement" if rigid else "via_rest"
+            option = "rigid refinement" if rigid else "via_rest" if via_rest else "twist"
             raise InputError(f"{option} needs the target's triangles: pass target_faces=(F, 3) indices")
         target_faces = check_faces(target_faces, target.shape[1], "target_faces")
     if drive_correct and (rigid or via_rest):  # the driving body is a target too, refined the same way
@@ -197,7 +202,10 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
 
     if drive_correct:  # the driving body is a target too, refined the same way
         driving = drive_corrected(whole, driving, [driving_faces] * len(driving) if rigid or via_rest else None)
-    out = whole(driving, target, refiners) / t_scale  # back in the target's own units
+    out = whole(driving, target, refiners)
+    if twist:  # on the answer alone: the driving body's self-transfer above is not turned
+        out = torch.stack([TwistGain(t, target_faces)(o) for t, o in zip(target, out)])
+    out = out / t_scale  # back in the target's own units
     return out[0] if single else out
 
 
