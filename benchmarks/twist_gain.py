@@ -98,12 +98,13 @@ def choose(threads: int) -> None:
             fix = TwistGain(it["target"], f)
             joint = tmpl[res].weights[t.target_perm].argmax(1)
             row = {}
+            segments = [joint == tmpl[res].skeleton.names.index(s) for s in ARMS]  # (N,) masks
             for gain, limbs in VARIANTS:
                 out = variant(fix, gain, limbs)(best)
-                arms = [turn_and_twist(o[joint == tmpl[res].skeleton.names.index(s)], g[joint == tmpl[res].skeleton.names.index(s)])
-                        for s in ARMS for o, g in zip(out.double().numpy(), gt.double().numpy())] if res == "small" else None
+                arms = [turn_and_twist(o[m], g[m]) for m in segments
+                        for o, g in zip(out.double().numpy(), gt.double().numpy())] if res == "small" else None
                 row[label(gain, limbs)] = (pmd(out, gt).item(), normal_error_deg(out, gt, f).mean().item(),
-                             None if arms is None else np.mean(arms, axis=0).tolist())
+                                           None if arms is None else np.mean(arms, axis=0).tolist())
             if res == "small":  # the error's twist against the needed one, signed, per arm segment and frame
                 for s in ARMS:
                     m = joint == tmpl[res].skeleton.names.index(s)
@@ -153,12 +154,14 @@ def write(got: dict, need_err: list, threads: int, seconds: float) -> None:
                     f"{np.corrcoef(a[m, 0], a[m, 1])[0, 1]:.2f} | {slope:.2f} |")
     lines = [f"| {k} | "
              + " | ".join(f"{means[res][k][0] * 1e4:.3f} | {means[res][k][1]:.2f}" for res in means) + " | "
-             + next(f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}] | {better} of {len(control)} | {nm:.2f} | {arm[0]:.1f} | {arm[1]:.1f}"
+             + next(f"{d:+.3f} [{lo:+.3f}, {hi:+.3f}] | {better} of {len(control)} | {nm:.2f} | "
+                    f"{arm[0]:.1f} | {arm[1]:.1f}"
                     for g, d, lo, hi, better, nm, arm in table if g == k)
              + (" (chosen)" if k == chosen else "") + " |" for k in keys]
     text = ["# A study: the limbs' missing twist, and turning limb patches further about their axes", "",
             "`benchmarks/twist_gain.py` (its docstring states the correction and the rule, fixed before the run). "
-            f"`python benchmarks/twist_gain.py {threads}`; torch {torch.__version__}, {threads} threads, {cpu_model()}, "
+            f"`python benchmarks/twist_gain.py {threads}`; torch {torch.__version__}, "
+            f"{threads} thread{'s' if threads != 1 else ''}, {cpu_model()}, "
             f"{seconds / 60:.1f} min. The human's seen split, samples of seed 1 (not the release's), the shipped "
             "lart_small and rest driver with the best setting (`--via-rest --rigid --drive-correct --mirror`). "
             "PMD x 1e-4.", "",
@@ -209,7 +212,8 @@ def release(threads: int) -> None:
             families += family_rows(split, rows, ("before", "chosen"))
         print(summary[-1], flush=True)
     text = [f"## Release: the best setting, then with {chosen}", "",
-            f"`python benchmarks/twist_gain.py --release {threads}`; torch {torch.__version__}, {threads} threads, "
+            f"`python benchmarks/twist_gain.py --release {threads}`; torch {torch.__version__}, "
+            f"{threads} thread{'s' if threads != 1 else ''}, "
             f"{cpu_model()}, {(time.time() - start) / 60:.1f} min. The release evaluation's samples (seed 0), "
             "`--via-rest --rigid --drive-correct --mirror` before, the same answers turned after; PMD x 1e-4, paired "
             "gain before - after with its 95% bootstrap interval and the samples it is better on.", "",

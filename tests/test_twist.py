@@ -136,7 +136,8 @@ def test_cli_transfer_twist_writes_the_turned_answer(tmp_path):
     outs = {}
     for flag in ([], ["--twist"]):
         out = tmp_path / f"out{len(flag)}"
-        assert cli(["transfer", "--motion", "walk", "--frames", "3", "--target", str(mesh), "--out", str(out), *flag]) == 0
+        command = ["transfer", "--motion", "walk", "--frames", "3", "--target", str(mesh), "--out", str(out), *flag]
+        assert cli(command) == 0
         outs[bool(flag)] = np.stack([trimesh.load(p, process=False).vertices for p in sorted(out.glob("frame_*.obj"))])
     assert outs[True].shape == outs[False].shape
     assert np.abs(outs[True] - outs[False]).max() > 1e-5

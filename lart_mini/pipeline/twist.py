@@ -145,6 +145,7 @@ class TwistGain:
             # a piece's turn moves x by (E - I)(x - centroid); the moves blended (small turns add
             # nearly as rotations would)
             linear = (self._blend @ extra.reshape(-1, 9)).reshape(n, 3, 3)  # (N, 3, 3)
-            out[t] = frame + np.einsum("nab,nb->na", linear, frame) - self._blend @ np.einsum("mab,mb->ma", extra, p_mean)
+            pivot = self._blend @ np.einsum("mab,mb->ma", extra, p_mean)  # (N, 3): the blend of (E - I) centroid
+            out[t] = frame + np.einsum("nab,nb->na", linear, frame) - pivot
         out = out[0] if p.ndim == 2 else out
         return torch.from_numpy(out).to(answer.device, answer.dtype)
