@@ -123,7 +123,8 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
         twist: last, turn every elongated piece of the answer further about its own long axis
             (`lart_mini.pipeline.twist`, gain `twist.GAIN`): the model under-twists limbs, which
             PMD hardly sees and the face normals do. Needs `target_faces`; chosen on top of the
-            best setting, where it betters the normals a little (benchmarks/twist_gain.md).
+            best setting on the human's seen split, where it betters the normals a little, on
+            the unseen families a little worse (benchmarks/twist_gain.md).
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred

@@ -29,7 +29,11 @@ error among those not worse in PMD: 7.46 -> 7.40 degrees at 1,200 target vertice
 samples) and 10.05 -> 9.91 at 6,890 (16), PMD level (2.620 -> 2.611 and 2.973 -> 2.956 x 1e-4),
 the arm segments' twist from the truth 13.6 -> 12.8 degrees. A small step: most of the arms'
 twist error is not the steady shortfall, and the shortfall is seen through the answer's own
-noisy twist.
+noisy twist. On the release evaluation's samples, paired with the best setting: seen normals
+7.67 -> 7.59 degrees and 9.04 -> 8.85 at 6,890 vertices, PMD level (2.98 -> 2.98, 3.53 -> 3.51);
+the unseen families a little worse (PMD 4.64 -> 4.66, normals 7.10 -> 7.29). So it is an option,
+not part of the best setting. Tried on the human only: the hand's and the quadruped's limbs
+are elongated too, but nothing here was measured on them.
 
 Dimensions: T frames, N target vertices, F faces, M pieces (one per patch).
 """
