@@ -15,10 +15,12 @@ target's patches was tried on 3 samples first: refining twice alone made the bes
 answer worse, PMD 1.61 -> 1.89, so the pieces' turns are blended smoothly instead.)
 
 A first look on 3 of the choice samples below (with the elongation itself as each piece's
-share) bettered the normals (7.67 -> 7.36 degrees at 1,200 vertices, 11.24 -> 9.71 at 6,890,
-gain 0.5 to 0.75) but cost PMD at 1,200 on all three; the torso's pieces (elongation 0.2-0.35)
-have no bone to twist about, so a second share, limbs only (`LIMBS`: a ramp of the elongation
-from 0.5 to 0.8), was added before the run below.
+share, and each piece centred on its patch's vertex nearest the patch's mean, since replaced
+by the patch's anchor: that tied in two-vertex patches) bettered the normals (7.67 -> 7.36
+degrees at 1,200 vertices, 11.24 -> 9.71 at 6,890, gain 0.5 to 0.75) but cost PMD at 1,200 on
+all three; the torso's pieces (elongation 0.2-0.35) have no bone to twist about, so a second
+share, limbs only (`LIMBS`: a ramp of the elongation from 0.5 to 0.8), was added before the
+run below.
 
 The rule, fixed before that run: on the human's seen split, samples of seed 1 (not the release
 evaluation's), 64 at 1,200 target vertices and 16 at 6,890, with the best setting
