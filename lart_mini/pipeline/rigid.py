@@ -96,6 +96,14 @@ def cotangent_weights(vertices: np.ndarray, faces: np.ndarray) -> sparse.csr_mat
     return w
 
 
+def edge_lengths(vertices: np.ndarray, faces: np.ndarray) -> sparse.csr_matrix:
+    """(N, N) the mesh's graph: each edge's length (metres, plus 1e-12 so that a zero-length edge
+    still counts as one), one direction each, for `csgraph.dijkstra(..., directed=False)`."""
+    i, j = unique_edges(faces).numpy().T
+    n = len(vertices)
+    return sparse.csr_matrix((np.linalg.norm(vertices[i] - vertices[j], axis=1) + 1e-12, (i, j)), shape=(n, n))
+
+
 def patches(vertices: np.ndarray, faces: np.ndarray, anchors: int) -> np.ndarray:
     """(N,) each vertex's patch in [0, M): the nearest of M farthest-point anchors along the mesh's edges.
 
@@ -105,9 +113,7 @@ def patches(vertices: np.ndarray, faces: np.ndarray, anchors: int) -> np.ndarray
     n = len(vertices)
     m = min(anchors, n)
     seeds = farthest_point_indices(torch.from_numpy(vertices)[None], m)[0].numpy()  # (M,)
-    i, j = unique_edges(faces).numpy().T
-    lengths = sparse.csr_matrix((np.linalg.norm(vertices[i] - vertices[j], axis=1) + 1e-12, (i, j)), shape=(n, n))
-    _, _, source = csgraph.dijkstra(lengths, directed=False, indices=seeds, min_only=True,
+    _, _, source = csgraph.dijkstra(edge_lengths(vertices, faces), directed=False, indices=seeds, min_only=True,
                                     return_predecessors=True)  # source: the nearest seed's vertex, -9999 if none
     where = np.full(n, -1)
     where[seeds] = np.arange(m)

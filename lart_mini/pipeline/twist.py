@@ -8,9 +8,9 @@ twist the answer makes falls short of the one the segment had to make (the targe
 -0.35 (correlation -0.75; 64 seen samples, benchmarks/twist_gain.md). A twist moves a thin
 limb's surface little, so PMD hardly sees it; its normals do.
 
-So, needing no skeleton: around each of the rigid refinement's patches (`rigid.patches`, the
-same on a coarse or a fine mesh), the target's surface within `RADIUS` x sqrt(its area) along
-the mesh's edges is a piece with a long axis a (the area-weighted covariance's first
+So, needing no skeleton: around each of the rigid refinement's patch anchors (`rigid.patches`'
+farthest-point samples, the same on a coarse or a fine mesh), the target's surface within
+`RADIUS` x sqrt(its area) along the mesh's edges is a piece with a long axis a (the area-weighted covariance's first
 eigenvector) and an elongation e = 1 - l2 / l1 (its first two eigenvalues: 0.6-0.85 on a
 1,200-vertex human's arms and knees, 0.2-0.35 on its torso). The best rotation R of the piece
 from the target onto the answer (Kabsch) is split into a twist theta about a and a swing
@@ -47,9 +47,7 @@ import torch
 from lart_mini.meshes.validate import InputError, check_faces
 from lart_mini.network.attention import farthest_point_indices
 from lart_mini.network.density import vertex_areas
-from lart_mini.network.edges import unique_edges
-
-from .rigid import ANCHORS, nearest_rotations, patches
+from .rigid import ANCHORS, edge_lengths, nearest_rotations
 
 #: The further turn, as a share of each piece's own twist times its elongation (benchmarks/twist_gain.md).
 GAIN = 0.5
@@ -84,8 +82,8 @@ class TwistGain:
     Args:
         target: array or tensor of shape (N, 3), metres: the target as given.
         faces: int array or tensor of shape (F, 3), the target's triangles.
-        gain: see `GAIN` (0: the answer unchanged). radius: see `RADIUS`. anchors: the pieces'
-            patches (`rigid.ANCHORS`, capped by N).
+        gain: see `GAIN` (0: the answer unchanged). radius: see `RADIUS`. anchors: how many
+            pieces (`rigid.ANCHORS`, capped by N).
     """
 
     def __init__(self, target, faces, gain: float = GAIN, radius: float = RADIUS, anchors: int = ANCHORS) -> None:
@@ -96,17 +94,14 @@ class TwistGain:
         if not radius > 0:
             raise InputError(f"the twist pieces' radius must be positive, got {radius}")
         self.gain, n = gain, len(q)
-        owner = patches(q, f, anchors)  # (N,)
-        m = int(owner.max()) + 1
+        m = min(anchors, n)
         share = vertex_areas(torch.from_numpy(q), torch.from_numpy(f))[:, 0].numpy()  # (N,), sums to 1
-        corner = q[f]  # (F, 3, 3)
-        area = np.linalg.norm(np.cross(corner[:, 1] - corner[:, 0], corner[:, 2] - corner[:, 0]), axis=1).sum() / 2
-        reach = radius * np.sqrt(area)
-        i, j = unique_edges(torch.from_numpy(f)).numpy().T
-        lengths = sparse.csr_matrix((np.linalg.norm(q[i] - q[j], axis=1) + 1e-12, (i, j)), shape=(n, n))
-        # a piece's centre: its patch's anchor (the patches are the anchors' cells along the edges)
+        import trimesh  # here, as the package's other users do: importing it costs start-up time
+
+        reach = radius * np.sqrt(trimesh.triangles.area(q[f]).sum())  # metres, from the surface's area
+        # the pieces' centres: the rigid refinement's patch anchors (`rigid.patches` grows its patches from them)
         centres = farthest_point_indices(torch.from_numpy(q)[None], m)[0].numpy()  # (M,)
-        dist = csgraph.dijkstra(lengths, directed=False, indices=centres, limit=reach)  # (M, N), inf beyond reach
+        dist = csgraph.dijkstra(edge_lengths(q, f), directed=False, indices=centres, limit=reach)  # (M, N), inf beyond
         rows, cols = np.nonzero(np.isfinite(dist))
         # a kernel falling smoothly to 0 at the reach, times the surface's shares: surface integrals
         kernel = sparse.csr_matrix((share[cols] * (1 - dist[rows, cols] / reach) ** 2, (rows, cols)), shape=(m, n))
