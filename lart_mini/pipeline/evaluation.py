@@ -105,7 +105,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = _whole(_answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct)
+    run = _whole(_answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct, twist)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -118,9 +118,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             if window is None:
                 # faces differ per sample (re-indexed to each sample's shuffled vertex order)
                 refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
-                pred = run(driving, target, refiners, [it["driving_faces"] for it in items])
-                if twist:
-                    pred = torch.stack([TwistGain(tg, it["target_faces"])(p) for tg, p, it in zip(target, pred, items)])
+                pred = run(driving, target, refiners, [it["driving_faces"] for it in items],
+                           [it["target_faces"] for it in items])
             else:  # one sample at a time: transfer takes one set of faces, and builds its refiner once
                 pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
                                              self_correct=self_correct, via_rest=via_rest, rigid=rigid,
@@ -161,9 +160,11 @@ def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: b
                                                             top=top)
 
 
-def _whole(run, rigid: bool, drive_correct: bool):
-    """`_answering`'s run, rigidly refined with `rigid` and fed the corrected driving sequence with
-    `drive_correct`: (driving, target, refiners, driving faces (one (F1, 3) per sample)) -> answer."""
+def _whole(run, rigid: bool, drive_correct: bool, twist: bool = False):
+    """`_answering`'s run, rigidly refined with `rigid`, fed the corrected driving sequence with
+    `drive_correct` and turned last with `twist` (as `transfer`: not on the driving body's own
+    transfer): (driving, target, refiners, driving faces, target faces (one (F, 3) per sample each))
+    -> answer."""
     if run is None:
         return None
 
@@ -171,10 +172,11 @@ def _whole(run, rigid: bool, drive_correct: bool):
         pred = run(driving, target, refiners)
         return torch.stack([refine(p) for refine, p in zip(refiners, pred)]) if rigid else pred
 
-    def whole(driving, target, refiners, driving_faces):
+    def whole(driving, target, refiners, driving_faces, target_faces):
         if drive_correct:  # the driving bodies are targets too, refined the same way
             driving = drive_corrected(refined, driving, None if refiners is None else driving_faces)
-        return refined(driving, target, refiners)
+        pred = refined(driving, target, refiners)
+        return torch.stack([TwistGain(t, f)(p) for t, f, p in zip(target, target_faces, pred)]) if twist else pred
     return whole
 
 
@@ -232,7 +234,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    run = _whole(_answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid, drive_correct)
+    run = _whole(_answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid, drive_correct,
+                 twist)
     out = {}
     for variant in ("original", *variants):
         rows = []
@@ -241,9 +244,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
             it = TripletDataset.tensors(trip)
             refiners = [RigidRefiner(it["target"], it["target_faces"])] if rigid or via_rest else None
             pred = None if model is None else run(it["driving"][None], it["target"][None], refiners,
-                                                  [it["driving_faces"]])[0]
-            if pred is not None and twist:
-                pred = TwistGain(it["target"], it["target_faces"])(pred)
+                                                  [it["driving_faces"]], [it["target_faces"]])[0]
             rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                 keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **_summary(rows, model is not None)}
