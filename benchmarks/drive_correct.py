@@ -50,7 +50,8 @@ from lart_mini.pipeline.drive_correct import BETA, drive_error
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
-from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row, turn_times
+from release_pairs import (append, body_table, family_rows, paired, paired_release, paired_tables, setting_rows,
+                           summary_row, turn_times)
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -136,15 +137,10 @@ def release() -> None:
         raise SystemExit(f"the choice is {chosen}, drive_correct.BETA is {BETA}: set it first")
     loaded = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
     before, after = label(0), "drive_correct"
-    summary, families = [], []
-    for split, samples, resolution in (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"),
-                                       ("seen", SMPL_SAMPLES, "smpl")):
-        both = paired(rows(loaded, split, samples, resolution, 0, [before, after]), before, after)
-        name = split + (", 6,890-vertex target" if resolution == "smpl" else "")
-        summary.append(summary_row(name, both))
-        if resolution == "small":
-            families += family_rows(split, both, ("before", "chosen"))
-        print(summary[-1], flush=True)
+    summary, families, _ = paired_release(
+        (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"), ("seen", SMPL_SAMPLES, "smpl")),
+        lambda split, samples, resolution: paired(rows(loaded, split, samples, resolution, 0, [before, after]),
+                                                  before, after))
     append(OUT, ["## Release: driving correction against the package's setting", "",
                  f"`python benchmarks/drive_correct.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
                  f"The release evaluation's samples (seed 0); before: the package's setting, choice: the same with "

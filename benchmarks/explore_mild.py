@@ -41,8 +41,7 @@ from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER, rest_body
 # beside this script
-from release_pairs import (append, family_rows, mean, paired, paired_tables, setting_rows,
-                           summary_row)
+from release_pairs import append, family_rows, mean, paired, paired_release, paired_tables, setting_rows
 
 SAMPLES, SMPL_SAMPLES = 128, 32
 OUT = Path(__file__).with_suffix(".md")
@@ -101,13 +100,11 @@ def quadruped(splits=("seen", "unseen"), threads: int = 2, before: str = REPLACE
         return {s: transfer(models[s], t["driving"], t["target"], scale=scale, rest=rest, target_faces=t["target_faces"],
                             driving_faces=t["driving_faces"], **QUADRUPED_BEST) for s in wanted}
 
-    summary, families = [], []
-    for split in splits:
-        ds = TripletDataset(TripletConfig(split=split, frames=3, length=SAMPLES, seed=0, domain="quadruped"))
-        both = paired(setting_rows(ds, answers, ["before", "chosen"]), "before", "chosen")
-        summary.append(summary_row(split, both))
-        families += family_rows(split, both, ("before", "chosen"))
-        print(summary[-1], flush=True)
+    def rows_of(split, samples, _resolution):
+        ds = TripletDataset(TripletConfig(split=split, frames=3, length=samples, seed=0, domain="quadruped"))
+        return paired(setting_rows(ds, answers, ["before", "chosen"]), "before", "chosen")
+
+    summary, families, _ = paired_release([(split, SAMPLES, "small") for split in splits], rows_of)
     append(OUT, [f"## The quadruped: {before} against the shipped quadruped_small, both with its best setting", "",
                  f"`python benchmarks/explore_mild.py --quadruped {' '.join(splits)}{'' if before == REPLACED else ' --before ' + before}`; {cpu_model()}, {threads} threads, {(time.time() - start) / 60:.1f} min. "
                  f"Via rest (self-corrected, the answer not refined), driving-corrected; before: {before}, "

@@ -36,7 +36,7 @@ from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
-from release_pairs import append, body_table, family_rows, paired, paired_tables, setting_rows, summary_row, turn_times
+from release_pairs import append, body_table, paired, paired_release, paired_tables, setting_rows, turn_times
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -101,14 +101,9 @@ def release() -> None:
         print("the choice was the best setting alone: nothing to release")
         return
     loaded = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
-    summary, families = [], []
-    for split, samples, resolution in (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"),
-                                       ("seen", SMPL_SAMPLES, "smpl")):
-        both = paired(rows(loaded, split, samples, resolution, 0), *SETTINGS)
-        summary.append(summary_row(split + (", 6,890-vertex target" if resolution == "smpl" else ""), both))
-        if resolution == "small":
-            families += family_rows(split, both, ("before", "chosen"))
-        print(summary[-1], flush=True)
+    summary, families, _ = paired_release(
+        (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"), ("seen", SMPL_SAMPLES, "smpl")),
+        lambda split, samples, resolution: paired(rows(loaded, split, samples, resolution, 0), *SETTINGS))
     append(OUT, ["## Release: the best setting, mirror-averaged", "",
                  f"`python benchmarks/mirror_best.py --release`; {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
                  "The release evaluation's samples (seed 0); before: the best setting, choice: the same with "

@@ -126,6 +126,25 @@ def family_rows(label: str, rows: list[dict], keys: tuple[str, ...]) -> list[str
     return lines
 
 
+def paired_release(runs, rows_of) -> tuple[list[str], list[str], dict[str, list[dict]]]:
+    """A paired release comparison, run by run: (summary rows, family rows, {label: rows}).
+
+    `runs`: (split, samples, resolution) triples; `rows_of(split, samples, resolution)` gives that
+    run's `paired` rows. Each run is a `summary_row` labelled by its split (", 6,890-vertex
+    target" added for resolution "smpl", which adds no family rows), printed as it ends.
+    """
+    summary, families, got = [], [], {}
+    for split, samples, resolution in runs:
+        rows = rows_of(split, samples, resolution)
+        label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
+        got[label] = rows
+        summary.append(summary_row(label, rows))
+        if resolution == "small":
+            families += family_rows(split, rows, ("before", "chosen"))
+        print(summary[-1], flush=True)
+    return summary, families, got
+
+
 def paired_tables(summary: list[str], families: list[str]) -> list[str]:
     """The two release tables of a paired comparison: `summary_row`s under their header, then
     `family_rows` (before, chosen) under theirs; markdown lines ending with a blank one."""

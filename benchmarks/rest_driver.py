@@ -48,7 +48,7 @@ from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share
 # beside this script
-from release_pairs import cost_rows, family_rows, paired_rows, summary_row
+from release_pairs import cost_rows, paired_release, paired_rows
 from via_rest_rounds import Parts, estimates
 
 MODELS = ("lart_small", "driver")
@@ -147,15 +147,9 @@ def release(candidate: str) -> None:
     c = json.loads(CHOICE.read_text())
     chosen = (c["direct"], c["via"], c["a"], c["top"])
     models = load(candidate)
-    summary, families = [], []
-    for split, samples, resolution in (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"),
-                                       ("seen", SMPL_SAMPLES, "smpl")):
-        rows = release_rows(models, split, samples, resolution, chosen)
-        label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
-        summary.append(summary_row(label, rows))
-        if resolution == "small":
-            families += family_rows(split, rows, ("before", "chosen"))
-        print(summary[-1], flush=True)
+    summary, families, _ = paired_release(
+        (("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small"), ("seen", SMPL_SAMPLES, "smpl")),
+        lambda split, samples, resolution: release_rows(models, split, samples, resolution, chosen))
     text = ["", f"## Release: the choice (direct {chosen[0]}, via {chosen[1]}, a = {chosen[2]:g}, share "
             f"{chosen[3]:g}) against the package's setting", "",
             f"`python benchmarks/rest_driver.py --release {candidate}`; {cpu_model()}, "

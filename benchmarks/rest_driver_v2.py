@@ -52,7 +52,7 @@ from lart_mini.pipeline.checkpoint import load_model, shipped
 from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.via_rest import REST_DRIVER, rest_body
 # beside this script
-from release_pairs import family_rows, paired, setting_rows, summary_row
+from release_pairs import append, paired, paired_release, paired_tables, setting_rows
 
 CHOICE_SAMPLES = {"small": 128, "smpl": 24}
 RELEASE_SAMPLES, SMPL_SAMPLES = 128, 32
@@ -154,25 +154,12 @@ def release(domain: str) -> None:
     runs = [("seen", RELEASE_SAMPLES, "small"), ("unseen", RELEASE_SAMPLES, "small")]
     if domain == "human":
         runs.append(("seen", SMPL_SAMPLES, "smpl"))
-    summary, families = [], []
-    for split, samples, resolution in runs:
-        both = paired(rows(domain, loaded, split, samples, resolution, 0, [before, chosen]), before, chosen)
-        label = split + (", 6,890-vertex target" if resolution == "smpl" else "")
-        summary.append(summary_row(label, both))
-        if resolution == "small":
-            families += family_rows(split, both, ("before", "chosen"))
-        print(summary[-1], flush=True)
-    text = [f"## {domain}: release, {chosen} against {before}", "",
-            f"`python benchmarks/rest_driver_v2.py --release {domain}`; {cpu_model()}, "
-            f"{(time.time() - start) / 60:.1f} min. The release evaluation's samples (seed 0). Gain: before - "
-            "choice, its 95% bootstrap interval, samples better.", "",
-            "| split | samples | before | choice | gain | posed | at rest | normals (deg) |",
-            "|---|---|---|---|---|---|---|---|",
-            *summary, "", "| family | samples | before / no motion | choice / no motion |", "|---|---|---|---|",
-            *families, ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(text) + "\n")
-    print("\n".join(text))
+    summary, families, _ = paired_release(runs, lambda split, samples, resolution: paired(
+        rows(domain, loaded, split, samples, resolution, 0, [before, chosen]), before, chosen))
+    append(OUT, [f"## {domain}: release, {chosen} against {before}", "",
+                 f"`python benchmarks/rest_driver_v2.py --release {domain}`; {cpu_model()}, "
+                 f"{(time.time() - start) / 60:.1f} min. The release evaluation's samples (seed 0). Gain: before - "
+                 "choice, its 95% bootstrap interval, samples better.", "", *paired_tables(summary, families)])
 
 
 if __name__ == "__main__":

@@ -53,14 +53,13 @@ from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.inference import load_pretrained, transfer
-from lart_mini.pipeline.rigid import nearest_rotations
-from lart_mini.pipeline.twist import TwistGain
+from lart_mini.pipeline.twist import TwistGain, twist_angles
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
 from explore_mild import BEST, SAMPLES, SMPL_SAMPLES
 from mirror_best import vertices
-from release_pairs import family_rows, paired, paired_tables, setting_rows, summary_row
-from where_errors import turn_and_twist
+from release_pairs import append, paired, paired_release, paired_tables, setting_rows
+from where_errors import segment_rotation, turn_and_twist
 
 OUT = Path(__file__).with_suffix(".md")
 GAINS = (0.0, 0.25, 0.5, 0.75, 1.0, 1.5)
@@ -101,16 +100,16 @@ def choose(threads: int) -> None:
             joint = tmpl[res].weights[t.target_perm].argmax(1)
             row = {}
             segments = [joint == tmpl[res].skeleton.names.index(s) for s in ARMS]  # (N,) masks
+            truth = gt.double().numpy()  # (T, N, 3)
             for gain, limbs in VARIANTS:
                 out = variant(fix, gain, limbs)(best)
                 arms = [turn_and_twist(o[m], g[m]) for m in segments
-                        for o, g in zip(out.double().numpy(), gt.double().numpy())] if res == "small" else None
+                        for o, g in zip(out.double().numpy(), truth)] if res == "small" else None
                 row[label(gain, limbs)] = (pmd(out, gt).item(), normal_error_deg(out, gt, f).mean().item(),
                                            None if arms is None else np.mean(arms, axis=0).tolist())
             if res == "small":  # the error's twist against the needed one, signed, per arm segment and frame
-                for s in ARMS:
-                    m = joint == tmpl[res].skeleton.names.index(s)
-                    for o, g in zip(best.double().numpy(), gt.double().numpy()):
+                for m in segments:
+                    for o, g in zip(best.double().numpy(), truth):
                         axis = np.linalg.svd(g[m] - g[m].mean(0), full_matrices=False)[2][0]  # the truth's
                         need_err.append((signed_twist(it["target"].double().numpy()[m], g[m], axis),
                                          signed_twist(g[m], o[m], axis), bool(t.info["target_at_rest"])))
@@ -122,12 +121,8 @@ def choose(threads: int) -> None:
 
 def signed_twist(src: np.ndarray, dst: np.ndarray, axis: np.ndarray) -> float:
     """Degrees, signed: the twist part about unit `axis` of the rotation turning src (n, 3) onto dst
-    (both centred; Kabsch). One axis for the twists to be compared: an eigenvector's sign is arbitrary."""
-    s, d = src - src.mean(0), dst - dst.mean(0)
-    r = nearest_rotations((s.T @ d)[None])[0]
-    w = np.sqrt(max(0.0, 1 + np.trace(r))) / 2
-    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / max(4 * w, 1e-12)
-    return float(np.degrees(2 * np.arctan2(v @ axis, w)))
+    (`segment_rotation`). One axis for the twists to be compared: an eigenvector's sign is arbitrary."""
+    return float(np.degrees(twist_angles(segment_rotation(src, dst), axis)))
 
 
 def label(gain: float, limbs: bool) -> str:
@@ -201,28 +196,22 @@ def release(threads: int) -> None:
                         driving_faces=t["driving_faces"], **BEST)
         return {"before": best, "chosen": variant(TwistGain(t["target"], t["target_faces"]), gain, limbs)(best)}
 
-    summary, families, normals = [], [], []
-    for split, samples, resolution in (("seen", SAMPLES, "small"), ("unseen", SAMPLES, "small"),
-                                       ("seen", SMPL_SAMPLES, "smpl")):
+    def rows_of(split, samples, resolution):
         ds = TripletDataset(TripletConfig(split=split, frames=3, length=samples, seed=0, target_resolution=resolution))
-        rows = paired(setting_rows(ds, answers, ["before", "chosen"]), "before", "chosen")
-        name = split + (", 6,890-vertex target" if resolution == "smpl" else "")
-        summary.append(summary_row(name, rows))
-        normals.append(f"- {name}: {np.mean([r['normals_before'] for r in rows]):.2f} -> "
-                       f"{np.mean([r['normals_chosen'] for r in rows]):.2f} degrees")
-        if resolution == "small":
-            families += family_rows(split, rows, ("before", "chosen"))
-        print(summary[-1], flush=True)
+        return paired(setting_rows(ds, answers, ["before", "chosen"]), "before", "chosen")
+
+    summary, families, got = paired_release((("seen", SAMPLES, "small"), ("unseen", SAMPLES, "small"),
+                                             ("seen", SMPL_SAMPLES, "smpl")), rows_of)
+    normals = [f"- {name}: {np.mean([r['normals_before'] for r in rows]):.2f} -> "
+               f"{np.mean([r['normals_chosen'] for r in rows]):.2f} degrees" for name, rows in got.items()]
     text = [f"## Release: the best setting, then with {chosen}", "",
             f"`python benchmarks/twist_gain.py --release {threads}`; torch {torch.__version__}, "
             f"{threads} thread{'s' if threads != 1 else ''}, "
             f"{cpu_model()}, {(time.time() - start) / 60:.1f} min. The release evaluation's samples (seed 0), "
             "`--via-rest --rigid --drive-correct --mirror` before, the same answers turned after; PMD x 1e-4, paired "
             "gain before - after with its 95% bootstrap interval and the samples it is better on.", "",
-            *paired_tables(summary, families), "Face normals to two decimals:", "", *normals, ""]
-    with OUT.open("a") as f:
-        f.write("\n".join(text))
-    print("\n".join(text))
+            *paired_tables(summary, families), "Face normals to two decimals:", "", *normals]
+    append(OUT, text)
 
 
 if __name__ == "__main__":

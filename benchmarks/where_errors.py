@@ -43,10 +43,12 @@ from lart_mini.meshes.surface import face_normals, normal_error_deg
 from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.inference import load_pretrained, transfer
 from lart_mini.pipeline.rigid import ANCHORS, ITERATIONS, WEIGHT, RigidRefiner, nearest_rotations
+from lart_mini.pipeline.twist import twist_angles
 from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
 from explore_mild import BEST
 from mirror_best import vertices
+from release_pairs import append as append_lines
 
 OUT = Path(__file__).with_suffix(".md")
 HUMAN_REGIONS = {"hands": ("left_wrist", "right_wrist"), "forearms": ("left_elbow", "right_elbow"),
@@ -85,17 +87,20 @@ def angles(pred: torch.Tensor, gt: torch.Tensor, faces: torch.Tensor) -> torch.T
     return torch.rad2deg(torch.atan2(torch.linalg.cross(a, b, dim=-1).norm(dim=-1), (a * b).sum(-1)))
 
 
+def segment_rotation(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """(3, 3): the rotation that best turns src (n, 3) onto dst (n, 3), both centred on their means (Kabsch)."""
+    s, d = src - src.mean(0), dst - dst.mean(0)
+    return nearest_rotations((s.T @ d)[None])[0]
+
+
 def turn_and_twist(pred: np.ndarray, gt: np.ndarray) -> tuple[float, float]:
-    """Degrees: the rotation that best turns a segment's true vertices (n, 3) onto its answer's (both
-    centred on their means; Kabsch), and its twist, the part about the segment's long axis (its
-    first principal axis), from the rotation's quaternion (w, v): 2 atan(|v . axis| / |w|)."""
-    g, p = gt - gt.mean(0), pred - pred.mean(0)
-    r = nearest_rotations((g.T @ p)[None])[0]  # (3, 3), turns g onto p
-    axis = np.linalg.svd(g, full_matrices=False)[2][0]
-    w = np.sqrt(max(0.0, 1 + np.trace(r))) / 2
-    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / max(4 * w, 1e-12)
+    """Degrees: the rotation that best turns a segment's true vertices (n, 3) onto its answer's
+    (`segment_rotation`), and its twist, the part about the segment's long axis (its first
+    principal axis; `twist.twist_angles`, whose sign the axis's arbitrary sign decides: unsigned here)."""
+    r = segment_rotation(gt, pred)
+    axis = np.linalg.svd(gt - gt.mean(0), full_matrices=False)[2][0]
     turn = np.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)))
-    return float(turn), float(np.degrees(2 * np.arctan2(abs(v @ axis), abs(w))))
+    return float(turn), float(np.degrees(abs(twist_angles(r, axis))))
 
 
 def face_areas(xyz: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
@@ -263,9 +268,7 @@ def append(text: list[str]) -> None:
     head = [] if OUT.exists() else ["# Where the error lies: the human's face normals, the quadruped's head", "",
                                     "`benchmarks/where_errors.py` (its docstring says what each part measures). "
                                     "It reports; nothing is chosen on it.", ""]
-    with OUT.open("a") as fh:
-        fh.write("\n".join(head + text) + "\n")
-    print("\n".join(text))
+    append_lines(OUT, head + text)
 
 
 if __name__ == "__main__":
