@@ -56,23 +56,29 @@ def edge_loss(pred: torch.Tensor, target: torch.Tensor, faces: torch.Tensor) -> 
     if target.shape != (B, N, 3):
         raise ValueError(f"target must have shape (B, N, 3) = {(B, N, 3)}, "
                          f"got {tuple(target.shape)}")
-    if faces.dim() == 2:
-        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
-    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
-        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
+    faces = _batched_faces(faces, B)
     pred4 = pred if pred.dim() == 4 else pred[:, None]  # (B, T, N, 3)
-
-    def lengths(verts: torch.Tensor) -> torch.Tensor:  # (B, T, N, 3) -> (B, T, F, 3)
-        Bv, T = verts.shape[:2]
-        idx = faces.reshape(B, 1, -1, 1).expand(Bv, T, -1, 3)  # (B, T, F*3, 3)
-        corners = verts.gather(2, idx).view(Bv, T, -1, 3, 3)  # (B, T, F, corner, xyz)
-        edges = corners - corners.roll(-1, dims=3)  # edges 0-1, 1-2, 2-0: (B, T, F, 3, 3)
-        return torch.linalg.vector_norm(edges, dim=-1)  # (B, T, F, 3)
-
-    len_pred = lengths(pred4)  # (B, T, F, 3)
+    len_pred = torch.linalg.vector_norm(_face_edges(pred4, faces), dim=-1)  # (B, T, F, 3)
     # Clamp guards against degenerate (zero-length) edges in the target mesh.
-    len_target = lengths(target[:, None]).clamp_min(1e-12)  # (B, 1, F, 3)
+    len_target = torch.linalg.vector_norm(_face_edges(target[:, None], faces), dim=-1).clamp_min(1e-12)  # (B, 1, F, 3)
     return (len_pred / len_target - 1).abs().sum(-1).mean()
+
+
+def _batched_faces(faces: torch.Tensor, batch: int) -> torch.Tensor:
+    """Faces (F, 3) shared by the batch or (B, F, 3) per sample -> (B, F, 3); ValueError otherwise."""
+    if faces.dim() == 2:
+        faces = faces[None].expand(batch, -1, -1)
+    if faces.dim() != 3 or faces.shape[0] != batch or faces.shape[2] != 3:
+        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
+    return faces
+
+
+def _face_edges(verts: torch.Tensor, faces: torch.Tensor) -> torch.Tensor:
+    """Every face's edges 0-1, 1-2, 2-0 as vectors: verts (B, T, N, 3), faces (B, F, 3) -> (B, T, F, 3, 3)."""
+    B, T = verts.shape[:2]
+    idx = faces.reshape(B, 1, -1, 1).expand(B, T, -1, 3)  # (B, T, F*3, 3)
+    corners = verts.gather(2, idx).view(B, T, -1, 3, 3)  # (B, T, F, corner, xyz)
+    return corners - corners.roll(-1, dims=3)
 
 
 def edge_vector_loss(pred: torch.Tensor, gt: torch.Tensor, reference: torch.Tensor,
@@ -103,19 +109,9 @@ def edge_vector_loss(pred: torch.Tensor, gt: torch.Tensor, reference: torch.Tens
     B, T, N, _ = pred.shape
     if reference.shape != (B, N, 3):
         raise ValueError(f"reference must have shape (B, N, 3) = {(B, N, 3)}, got {tuple(reference.shape)}")
-    if faces.dim() == 2:
-        faces = faces[None].expand(B, -1, -1)  # (B, F, 3)
-    if faces.dim() != 3 or faces.shape[0] != B or faces.shape[2] != 3:
-        raise ValueError(f"faces must have shape (F, 3) or (B, F, 3), got {tuple(faces.shape)}")
-
-    def edges(verts: torch.Tensor) -> torch.Tensor:  # (B, T', N, 3) -> (B, T', F, 3 edges, xyz)
-        Tv = verts.shape[1]
-        idx = faces.reshape(B, 1, -1, 1).expand(B, Tv, -1, 3)  # (B, T', F*3, 3)
-        corners = verts.gather(2, idx).view(B, Tv, -1, 3, 3)
-        return corners - corners.roll(-1, dims=3)  # edges 0-1, 1-2, 2-0
-
-    length2 = edges(reference[:, None]).square().sum(-1).clamp_min(1e-12)  # (B, 1, F, 3)
-    return ((edges(pred) - edges(gt)).square().sum(-1) / length2).mean()
+    faces = _batched_faces(faces, B)
+    length2 = _face_edges(reference[:, None], faces).square().sum(-1).clamp_min(1e-12)  # (B, 1, F, 3)
+    return ((_face_edges(pred, faces) - _face_edges(gt, faces)).square().sum(-1) / length2).mean()
 
 
 def _pairwise_distances(x: torch.Tensor) -> torch.Tensor:
