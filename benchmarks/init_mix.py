@@ -35,13 +35,17 @@ GRID = (0.0, 0.25, 0.5, 0.75)
 SEED = 1                  # the release evaluation draws seed 0
 
 
-@torch.no_grad()
 def per_sample_pmd(model, samples: int, batch_size: int = 8, domain: str = "human") -> np.ndarray:
     """PMD (m^2) of `model` on each of the first `samples` seen samples of seed SEED of `domain`."""
-    ds = TripletDataset(TripletConfig(split="seen", frames=3, length=samples, seed=SEED, domain=domain))
-    out = []
-    for start in range(0, samples, batch_size):
-        items = [TripletDataset.tensors(ds.triplet(i)) for i in range(start, min(start + batch_size, samples))]
+    return config_pmd(model, TripletConfig(split="seen", frames=3, length=samples, seed=SEED, domain=domain), batch_size)
+
+
+@torch.no_grad()
+def config_pmd(model, config: TripletConfig, batch_size: int = 8) -> np.ndarray:
+    """(S,) PMD (m^2) of `model`, one forward pass, on each sample of `config`."""
+    ds, out = TripletDataset(config), []
+    for start in range(0, len(ds), batch_size):
+        items = [TripletDataset.tensors(ds.triplet(i)) for i in range(start, min(start + batch_size, len(ds)))]
         driving = torch.stack([it["driving"] for it in items])
         target = torch.stack([it["target"] for it in items])
         pred = model(driving, target)

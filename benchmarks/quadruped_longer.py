@@ -44,7 +44,6 @@ from scipy.spatial.transform import Rotation
 from data_gen.dataset import TripletConfig, TripletDataset
 from data_gen.domains import domain
 from lart_mini.bench.transfer_speed import cpu_model
-from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import load_model
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.inference import load_pretrained, transfer
@@ -53,11 +52,11 @@ from lart_mini.pipeline.weight_mix import released_model, run_start
 
 # beside this script
 from explore_mild import QUADRUPED_BEST
+from init_mix import GRID, config_pmd
 from release_pairs import append as append_lines
 from where_errors import HUMAN_REGIONS, QUADRUPED_REGIONS, joints_of, regions, segment_rotation
 
 OUT = Path(__file__).with_suffix(".md")
-GRID = (0.0, 0.25, 0.5, 0.75)
 SAMPLES = 128
 
 
@@ -130,17 +129,6 @@ def turns(threads: int = 2, samples: int = 48) -> None:
         "|---|---|---|---|---|---|---|", *rows, ""])
 
 
-@torch.no_grad()
-def per_sample(model, config: TripletConfig, batch_size: int = 8) -> np.ndarray:
-    """(S,) the plain model's PMD (m^2) on each sample of `config`."""
-    ds, out = TripletDataset(config), []
-    for lo in range(0, len(ds), batch_size):
-        items = [TripletDataset.tensors(ds.triplet(i)) for i in range(lo, min(lo + batch_size, len(ds)))]
-        pred = model(torch.stack([it["driving"] for it in items]), torch.stack([it["target"] for it in items]))
-        out += [float(pmd(pred[b], it["ground_truth"])) for b, it in enumerate(items)]
-    return np.array(out)
-
-
 def choose(runs: list[Path], threads: int = 2) -> None:
     torch.set_num_threads(threads)
     start = time.time()
@@ -150,12 +138,12 @@ def choose(runs: list[Path], threads: int = 2) -> None:
     for run in runs:
         for w in GRID:
             model, saved, tc = released_model(run / "last.pt", w)
-            scores[(run.name, w)] = {k: per_sample(model.eval(), c) for k, c in sets.items()}
+            scores[(run.name, w)] = {k: config_pmd(model.eval(), c) for k, c in sets.items()}
             first = first or (tc, saved)
             print(run.name, w, {k: v.mean() * 1e4 for k, v in scores[(run.name, w)].items()}, flush=True)
     tc, saved = first
     base, _ = load_model(run_start(tc.init_from, saved["metrics"].get("init_from_sha256")))
-    base = {k: per_sample(base.eval(), c) for k, c in sets.items()}
+    base = {k: config_pmd(base.eval(), c) for k, c in sets.items()}
     ratio = {key: (s["S"].mean() / base["S"].mean() + s["X"].mean() / base["X"].mean()) / 2 for key, s in scores.items()}
     best = min(ratio, key=ratio.get)
     ships = ratio[best] < 0.98 and scores[best]["S"].mean() <= 1.02 * base["S"].mean()
