@@ -149,7 +149,7 @@ def release() -> None:
 
 
 def bodies() -> None:
-    from lart_mini.pipeline.evaluation import evaluate_bodies
+    from lart_mini.pipeline.release import evaluate_bodies
 
     torch.set_num_threads(2)
     start = time.time()

@@ -112,7 +112,7 @@ def release() -> None:
 
 
 def bodies(threads: int = 2) -> None:
-    from lart_mini.pipeline.evaluation import evaluate_bodies
+    from lart_mini.pipeline.release import evaluate_bodies
 
     torch.set_num_threads(threads)
     start = time.time()

@@ -19,7 +19,8 @@ from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
 from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import shipped
-from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate, evaluate_bodies
+from lart_mini.pipeline.evaluation import bootstrap_ci, evaluate
+from lart_mini.pipeline.release import evaluate_bodies
 from lart_mini.pipeline.inference import transfer
 from lart_mini.pipeline.rigid import RigidRefiner
 

@@ -43,7 +43,7 @@ from data_gen.dataset import TripletConfig, TripletDataset
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.network.losses import pmd
 from lart_mini.pipeline.checkpoint import load_model, shipped
-from lart_mini.pipeline.evaluation import evaluate_bodies
+from lart_mini.pipeline.release import evaluate_bodies
 from lart_mini.pipeline.rigid import RigidRefiner
 from lart_mini.pipeline import via_rest as package
 from lart_mini.pipeline.via_rest import RAMP, distance, rest_body, share

@@ -130,7 +130,7 @@ def test_cli_transfer_self_correct_writes_a_result(tmp_path):
 
 
 def test_evaluate_bodies_and_the_cli_score_the_corrected_model(tmp_path):
-    from lart_mini.pipeline.evaluation import evaluate_bodies
+    from lart_mini.pipeline.release import evaluate_bodies
 
     model = tiny_wrapped_model().float()
     plain = evaluate_bodies(model, samples=1, variants=("uniform_subdivision",))

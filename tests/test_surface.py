@@ -164,7 +164,7 @@ def test_evaluate_reports_surface_metrics_and_a_pmd_interval():
 
 
 def test_evaluate_reports_each_family_and_bodies_that_are_not_the_template():
-    from lart_mini.pipeline.evaluation import evaluate_bodies, report
+    from lart_mini.pipeline.release import evaluate_bodies, report
 
     scored = evaluate(_tiny_model(), "unseen", samples=4, batch_size=2)
     fams = scored["families"]
@@ -185,7 +185,7 @@ def test_evaluate_reports_each_family_and_bodies_that_are_not_the_template():
 
 
 def test_the_release_reuses_seen_smpl_as_the_decimated_body_with_the_same_figures():
-    from lart_mini.pipeline.evaluation import evaluate_bodies, release_evaluation
+    from lart_mini.pipeline.release import evaluate_bodies, release_evaluation
 
     model = _tiny_model()
     released = release_evaluation(model, samples=1, body_samples=2, smpl_samples=2)

@@ -74,7 +74,8 @@ def evaluate(args) -> int:
     import json
 
     from lart_mini.pipeline.checkpoint import domain_of, load_model
-    from lart_mini.pipeline.evaluation import evaluate, release_evaluation, report
+    from lart_mini.pipeline.evaluation import evaluate
+    from lart_mini.pipeline.release import release_evaluation, report
     from lart_mini.pipeline.inference import CHECKPOINTS, PRETRAINED
     from lart_mini.pipeline.run_config import pick_device
 
@@ -117,7 +118,7 @@ def release(args) -> int:
     import shutil
 
     from lart_mini.pipeline.checkpoint import domain_of, save_checkpoint
-    from lart_mini.pipeline.evaluation import release_evaluation, report
+    from lart_mini.pipeline.release import release_evaluation, report
     from lart_mini.pipeline.inference import CHECKPOINTS
     from lart_mini.pipeline.run_config import jsonable
     from lart_mini.pipeline.weight_mix import released_model

@@ -5,14 +5,15 @@ bounding-box centres, averaged over frames, vertices and xyz (an MSE, m^2; table
 x 1e-4). The no-motion baseline answers every frame with the target left as it is.
 Beside PMD: the face-normal error (degrees) and the edge distortion (dimensionless) of
 lart_mini.meshes.surface, and a bootstrap interval of the mean PMD over samples.
+What a released checkpoint is reported with (the splits, the 6,890-vertex body, the bodies
+that are not the template's own, their tables) is `lart_mini.pipeline.release`.
 """
 from __future__ import annotations
 
 import numpy as np
 import torch
 
-from data_gen.variants import VARIANTS, variant_triplet
-from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
+from data_gen.dataset import TripletConfig, TripletDataset
 
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
@@ -105,7 +106,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = _whole(_answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct, twist)
+    run = whole_pipeline(answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct, twist)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]
@@ -130,14 +131,14 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
                          "target": "target at rest" if trip.info["target_at_rest"] else "target posed",
-                         **_scores(None if pred is None else pred[b], target[b], gt[b], it["target_faces"].to(device))})
-    out = {"split": split, "samples": samples, **_summary(rows, model is not None)}
+                         **sample_scores(None if pred is None else pred[b], target[b], gt[b], it["target_faces"].to(device))})
+    out = {"split": split, "samples": samples, **summary(rows, model is not None)}
     out["families"] = _groups(rows, "family", model is not None)
     out["targets"] = _groups(rows, "target", model is not None)
     return out
 
 
-def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bool = False, domain: str = "human",
+def answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bool = False, domain: str = "human",
                rest_driver: LART | None = None):
     """What `evaluate` scores, (driving, target, refiners) -> answer: the model, its mirror average,
     either self-corrected, any of them blended via the target at rest (`refiners`: each target's
@@ -160,8 +161,8 @@ def _answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: b
                                                             top=top)
 
 
-def _whole(run, rigid: bool, drive_correct: bool, twist: bool = False):
-    """`_answering`'s run, rigidly refined with `rigid`, fed the corrected driving sequence with
+def whole_pipeline(run, rigid: bool, drive_correct: bool, twist: bool = False):
+    """`answering`'s run, rigidly refined with `rigid`, fed the corrected driving sequence with
     `drive_correct` and turned last with `twist` (as `transfer`: not on the driving body's own
     transfer): (driving, target, refiners, driving faces, target faces (one (F, 3) per sample each))
     -> answer."""
@@ -181,12 +182,12 @@ def _whole(run, rigid: bool, drive_correct: bool, twist: bool = False):
 
 
 def _groups(rows: list[dict], key: str, with_model: bool) -> dict:
-    """{value of rows' `key`: {"samples", **_summary of those rows}}, values sorted."""
-    return {v: {"samples": sum(r[key] == v for r in rows), **_summary([r for r in rows if r[key] == v], with_model)}
+    """{value of rows' `key`: {"samples", **summary of those rows}}, values sorted."""
+    return {v: {"samples": sum(r[key] == v for r in rows), **summary([r for r in rows if r[key] == v], with_model)}
             for v in sorted({r[key] for r in rows})}
 
 
-def _scores(pred, target, gt, faces, keep=None) -> dict:
+def sample_scores(pred, target, gt, faces, keep=None) -> dict:
     """Per-sample PMD (m^2), normal error (deg), edge distortion of `pred` and of no motion.
 
     Args:
@@ -205,8 +206,8 @@ def _scores(pred, target, gt, faces, keep=None) -> dict:
     return out
 
 
-def _summary(rows: list[dict], with_model: bool) -> dict:
-    """Means over samples of `_scores` rows, and a 95% bootstrap interval of the mean PMD."""
+def summary(rows: list[dict], with_model: bool) -> dict:
+    """Means over samples of `sample_scores` rows, and a 95% bootstrap interval of the mean PMD."""
     keys = ["no_motion_pmd", "no_motion_normal_error_deg", "no_motion_edge_distortion"]
     if with_model:
         keys += ["pmd", "normal_error_deg", "edge_distortion"]
@@ -214,94 +215,3 @@ def _summary(rows: list[dict], with_model: bool) -> dict:
     if with_model:
         out["pmd_ci95"] = list(bootstrap_ci([r["pmd"] for r in rows], resamples=1000, level=0.95, seed=0))
     return out
-
-
-@torch.no_grad()
-def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
-                    variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
-                    self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-                    rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False) -> dict:
-    """PMD and surface quality on target bodies that are not the template's own (human).
-
-    For each variant of `data_gen.variants` (locally subdivided extremities, uniform
-    subdivision, another meshing of the body, proportions outside the training range), the
-    first `samples` of a split are scored as `evaluate` does, beside the same samples with
-    the template's own target ("original"). On a subdivided body PMD is taken on the
-    original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`, `via_rest`, `rigid`, `rest_driver`, `drive_correct`, `twist`: as `evaluate`.
-
-    Returns:
-        {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
-    """
-    config = TripletConfig(split=split, seed=seed)
-    run = _whole(_answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid, drive_correct,
-                 twist)
-    out = {}
-    for variant in ("original", *variants):
-        rows = []
-        for i in range(samples):
-            trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
-            it = TripletDataset.tensors(trip)
-            refiners = [RigidRefiner(it["target"], it["target_faces"])] if rigid or via_rest else None
-            pred = None if model is None else run(it["driving"][None], it["target"][None], refiners,
-                                                  [it["driving_faces"]], [it["target_faces"]])[0]
-            rows.append(_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
-                                keep=trip.info.get("n_original")))
-        out[variant] = {"samples": samples, **_summary(rows, model is not None)}
-    return out
-
-
-def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
-                       smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
-                       via_rest: bool = False, rigid: bool = False, rest_driver: LART | None = None,
-                       drive_correct: bool = False, twist: bool = False) -> dict:
-    """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
-
-    The seen and unseen splits (with per-family means) on `samples` each; for the human also
-    the seen split onto the 6,890-vertex body ("seen_smpl", `smpl_samples`) and the bodies
-    that are not the template's own (`evaluate_bodies`, `body_samples`). `mirror`,
-    `self_correct`, `via_rest`, `rigid`: all of it for the model's mirror average
-    (`lart_mini.pipeline.mirror`), self-corrected (`lart_mini.pipeline.self_correct`), blended
-    via the target at rest (`lart_mini.pipeline.via_rest`), rigidly refined
-    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`, `drive_correct`, `twist`:
-    as `evaluate`.
-    """
-    how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid,
-           "rest_driver": rest_driver, "drive_correct": drive_correct, "twist": twist}
-    out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
-                       for split in ("seen", "unseen")]}
-    if domain == "human":
-        out["seen_smpl"] = evaluate(model, "seen", samples=smpl_samples, target_resolution="smpl", **how)
-        # The "decimated" body is the seen split's first samples on the 6,890-vertex target:
-        # with as many samples it is seen_smpl again, so it is not computed twice.
-        reuse = smpl_samples == body_samples
-        variants = tuple(v for v in VARIANTS if not (reuse and v == "decimated"))
-        bodies = evaluate_bodies(model, samples=body_samples, variants=variants, **how)
-        if reuse:
-            bodies["decimated"] = {k: v for k, v in out["seen_smpl"].items() if k not in ("split", "families", "targets")}
-        out["bodies"] = {name: bodies[name] for name in ("original", *VARIANTS)}  # the usual order
-    return out
-
-
-def report(evaluation: dict) -> str:
-    """Markdown tables of a `release_evaluation` result (PMD x 1e-4, degrees, ratios to no motion)."""
-    def line(name, r):
-        ci = f" [{r['pmd_ci95'][0] * 1e4:.2f}, {r['pmd_ci95'][1] * 1e4:.2f}]" if "pmd_ci95" in r else ""
-        return (f"| {name} | {r['samples']} | {r['pmd'] * 1e4:.2f}{ci} "
-                f"| {r['no_motion_pmd'] * 1e4:.2f} | {r['pmd'] / r['no_motion_pmd']:.3f} "
-                f"| {r['normal_error_deg']:.1f} ({r['no_motion_normal_error_deg']:.1f}) "
-                f"| {r['edge_distortion']:.3f} ({r['no_motion_edge_distortion']:.3f}) |")
-
-    head = ("| {} | samples | PMD x 1e-4 [95% CI] | no motion | ratio | normal error, deg (no motion) "
-            "| edge distortion (no motion) |\n|---|---|---|---|---|---|---|")
-    rows = [head.format("split")]
-    for r in evaluation["results"]:
-        rows.append(line(r["split"], r))
-        rows += [line(f"{r['split']}: {f}", v) for f, v in r.get("families", {}).items()]
-        rows += [line(f"{r['split']}: {f}", v) for f, v in r.get("targets", {}).items()]
-    if "seen_smpl" in evaluation:
-        rows.append(line("seen, 6,890-vertex target", evaluation["seen_smpl"]))
-    if "bodies" in evaluation:
-        rows += ["", head.format("target body (seen split)")]
-        rows += [line(name, r) for name, r in evaluation["bodies"].items()]
-    return "\n".join(rows)
