@@ -75,7 +75,8 @@ def tutorial(extra: list[str] = ()) -> int:
 
 
 def test() -> int:
-    rc = run(PY, "-m", "pytest", "-p", "no:cacheprovider", ROOT / "tests", cwd=ROOT)
+    # --durations: the slowest tests and notebooks in the log, for keeping CI under 30 minutes.
+    rc = run(PY, "-m", "pytest", "-p", "no:cacheprovider", "--durations=15", ROOT / "tests", cwd=ROOT)
     if rc == 5:
         print("bootstrap: pytest collected no tests: that is a failure, not a pass")
         return 1
@@ -83,7 +84,7 @@ def test() -> int:
     if rc == 0 and notebooks:
         sanitize = ROOT / "notebooks" / "nbval_sanitize.cfg"
         extra = ["--nbval-sanitize-with", sanitize] if sanitize.exists() else []
-        rc = run(PY, "-m", "pytest", "-p", "no:cacheprovider", "--nbval", "--nbval-current-env",
+        rc = run(PY, "-m", "pytest", "-p", "no:cacheprovider", "--durations=15", "--nbval", "--nbval-current-env",
                  *extra, *notebooks, cwd=ROOT)
     return rc
 
