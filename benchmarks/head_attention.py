@@ -52,6 +52,9 @@ PARTS["quadruped"] = {
     "head": ("head",), "neck": ("neck1", "neck2"), "tail": ("tail1", "tail2", "tail3"), "torso": ("pelvis", "spine", "chest"),
     "front legs": tuple(f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "front_paw")),
     "hind legs": tuple(f"{s}_{j}" for s in ("left", "right") for j in ("hip", "knee", "hock", "hind_paw"))}
+PARTS["hand"] = {"palm": ("wrist",), **{finger: tuple(f"{finger}_{j}" for j in ("mcp", "pip", "dip"))
+                                          for finger in ("index", "middle", "ring", "pinky")},
+                 "thumb": ("thumb_cmc", "thumb_mcp", "thumb_ip")}
 
 
 def part_of_template(name: str) -> np.ndarray:
