@@ -25,6 +25,13 @@ range: explore_mild 0.5). The rule, fixed before the runs:
 - score: the plain model's PMD, r = (S / S_start + X / X_start) / 2;
 - the lowest r ships if r < 0.98 and its S <= 1.02 x S_start; otherwise nothing ships.
 
+Session 38 ran the same rule (runs/s38/RULE.md) on two 5,000-step x 4 fine-tunes at lr 3e-4 (both
+drops), fresh samples (seed 38), otherwise the shipped recipe: runs/s38/qlr from the shipped
+quadruped_small, and runs/s38/qhuman from lart_small (the human: the same network config), after
+benchmarks/head_attention.md found the quadruped's attention no correspondence and the human's a
+soft one. The start the ratios use is the first run's init_from (qlr's: the shipped quadruped);
+qhuman's w > 0 candidates mix in lart_small's weights.
+
 The release evaluation of a shipped choice, best setting and paired with the model it replaced,
 is `python benchmarks/explore_mild.py --quadruped --before NAME`.
 
@@ -161,7 +168,7 @@ def choose(runs: list[Path], threads: int = 2) -> None:
     rows = [f"| the start, {tc.init_from} | - | {cells(base)} | 1.000 |"]
     rows += [f"| {run} | {w} | {cells(scores[(run, w)])} | {ratio[(run, w)]:.3f} |" for run, w in scores]
     append_lines(OUT, title() + [
-        "## The choice", "",
+        f"## The choice between {', '.join(r.parent.name + '/' + r.name for r in runs)}", "",
         f"`python benchmarks/quadruped_longer.py --choose {' '.join(str(r) for r in runs)}`; torch {torch.__version__}, "
         f"{threads} threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min. The plain model's PMD x 1e-4 "
         f"[95% bootstrap interval] on S ({SAMPLES} seen samples of seed 1) and X ({SAMPLES} exploring motions on "
