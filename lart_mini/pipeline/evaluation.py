@@ -106,7 +106,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         model.eval()
         if mirror:
             check_symmetric(domain)
-    run = whole_pipeline(answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct, twist)
+    run = whole_pipeline(answering(model, mirror, self_correct, via_rest, domain, rest_driver), rigid, drive_correct,
+                         twist)
     rows = []  # one dict of per-sample scores per sample
     for start in range(0, samples, batch_size):
         trips = [ds.triplet(i) for i in range(start, min(start + batch_size, samples))]

@@ -35,8 +35,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    run = whole_pipeline(answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid, drive_correct,
-                 twist)
+    run = whole_pipeline(answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid,
+                         drive_correct, twist)
     out = {}
     for variant in ("original", *variants):
         rows = []
@@ -47,7 +47,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
             pred = None if model is None else run(it["driving"][None], it["target"][None], refiners,
                                                   [it["driving_faces"]], [it["target_faces"]])[0]
             rows.append(sample_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
-                                keep=trip.info.get("n_original")))
+                                      keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **summary(rows, model is not None)}
     return out
 
