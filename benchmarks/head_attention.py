@@ -43,11 +43,12 @@ from lart_mini.pipeline.checkpoint import CHECKPOINTS, domain_of, load_model
 
 # beside this script
 from release_pairs import append as append_lines
-from where_errors import HUMAN_REGIONS
+from quadruped_longer import explore_config
+from where_errors import HUMAN_REGIONS, regions
 
 OUT = Path(__file__).with_suffix(".md")
-#: A partition of each domain's joints into regions (the human's: where_errors' regions, the rest torso).
-PARTS = {"human": {**HUMAN_REGIONS, "torso": ("pelvis", "spine1", "spine2", "spine3", "left_collar", "right_collar")}}
+#: A partition of each domain's joints into regions (`where_errors.regions`: joints in none are the torso).
+PARTS = {"human": HUMAN_REGIONS}
 PARTS["quadruped"] = {
     "head": ("head",), "neck": ("neck1", "neck2"), "tail": ("tail1", "tail2", "tail3"), "torso": ("pelvis", "spine", "chest"),
     "front legs": tuple(f"{s}_{j}" for s in ("left", "right") for j in ("shoulder", "elbow", "wrist", "front_paw")),
@@ -57,16 +58,14 @@ PARTS["hand"] = {"palm": ("wrist",), **{finger: tuple(f"{finger}_{j}" for j in (
                  "thumb": ("thumb_cmc", "thumb_mcp", "thumb_ip")}
 
 
-def part_of_template(name: str) -> np.ndarray:
-    """(N,) region index (into PARTS[name]) of each template vertex of the domain's small body (its strongest joint)."""
+def part_of_template(name: str) -> tuple[np.ndarray, list[str]]:
+    """(N,) region index of each template vertex of the domain's small body (its strongest joint), and the region names."""
     tmpl = domain(name).template("small")
-    joint = tmpl.weights.argmax(1)
-    lookup = np.full(len(tmpl.skeleton.names), -1)
-    for k, joints in enumerate(PARTS[name].values()):
-        for name in joints:
-            lookup[tmpl.skeleton.names.index(name)] = k
-    assert (lookup >= 0).all(), "PARTS must cover every joint"
-    return lookup[joint]
+    masks = regions(torch.as_tensor(tmpl.weights.argmax(1)), tmpl.skeleton.names, PARTS[name])
+    masks = {k: m for k, m in masks.items() if m.any()}  # the torso `regions` adds to a table that covers every joint
+    stacked = torch.stack(list(masks.values())).numpy()  # (regions, N)
+    assert (stacked.sum(0) == 1).all(), "PARTS must put every joint in one region"
+    return stacked.argmax(0), list(masks)
 
 
 def sample_rows(model, trip, part: np.ndarray) -> list[tuple]:
@@ -116,11 +115,10 @@ def main() -> None:
     start = time.time()
     model, payload = load_model(args.model if args.model.endswith(".pt") else CHECKPOINTS / f"{args.model}.pt")
     name = domain_of(payload)
-    part = part_of_template(name)
+    part, names = part_of_template(name)
     n = args.samples
     seen = TripletDataset(TripletConfig(split="seen", domain=name, seed=1, length=n))
-    explore = TripletDataset(TripletConfig(split="train", domain=name, seed=99, length=n, explore_prob=1.0,
-                                           explore_mild=0.0, target_rest_prob=0.25))
+    explore = TripletDataset(explore_config(name, n, 0.25))
     unseen = TripletDataset(TripletConfig(split="unseen", domain=name, seed=0, length=4 * n))
     by_family = {}
     for i in range(4 * n):
@@ -131,10 +129,11 @@ def main() -> None:
     sets = {"seen (seed 1)": [seen.triplet(i) for i in range(n)],
             "exploring (training identities, seed 99)": [explore.triplet(i) for i in range(n)],
             **{f"unseen: {f} (seed 0, reported)": v for f, v in sorted(by_family.items())}}
-    lines = table(model, sets, part, list(PARTS[name]))
+    lines = table(model, sets, part, names)
     append_lines(OUT, [
         f"## {args.model} ({name}): its attention against the true correspondence", "",
-        f"`python benchmarks/head_attention.py --samples {n} --threads {args.threads}`; torch {torch.__version__}, "
+        f"`python benchmarks/head_attention.py --samples {n} --threads {args.threads} --model {args.model}`; "
+        f"torch {torch.__version__}, "
         f"{args.threads} threads, {cpu_model()}, {(time.time() - start) / 60:.1f} min. Up to {n} samples a set, "
         "every frame; per target vertex of a region: the share of its attention on driving keys of the same "
         "region, the distance from the attention-weighted mean key position to its true counterpart, the same "
