@@ -48,12 +48,13 @@ def setting_rows(ds: TripletDataset, answers, settings) -> list[dict]:
     of `settings` its PMD (keyed by the setting) and face-normal error (f"normals {setting}", degrees).
 
     `answers(tensors, settings)` gives {setting: the answer (T, N2, 3)}, `tensors` being the
-    sample's `TripletDataset.tensors` (driving (T, N1, 3), target (N2, 3), target_faces, ...).
+    sample's `TripletDataset.tensors` (driving (T, N1, 3), target (N2, 3), target_faces, ...) and
+    the triplet itself under "triplet".
     """
     rows = []
     for i in range(len(ds)):
         trip = ds.triplet(i)
-        t = TripletDataset.tensors(trip)
+        t = {**TripletDataset.tensors(trip), "triplet": trip}
         tg, gt, faces = t["target"], t["ground_truth"], t["target_faces"]
         got = answers(t, settings)
         rows.append({"family": trip.info["family"], "at_rest": trip.info["target_at_rest"],

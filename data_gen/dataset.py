@@ -239,6 +239,22 @@ def make_triplet(config: TripletConfig, index: int) -> Triplet:
     return Triplet(driving, target, gt, faces_d, faces_t, perm_d, perm_t, info)
 
 
+def driving_rest(config: TripletConfig, triplet: Triplet) -> np.ndarray:
+    """The sample's driving body at rest (N1, 3), metres, centred, in its driving vertex order.
+
+    What `lart_mini`'s `transfer(driving_rest=...)` takes: the driving identity's shaped rest
+    mesh, which every driving frame of the sample is posed from.
+
+    Raises:
+        ValueError: a triplet read back from a cache, whose info holds no shapes.
+    """
+    if "driving_shape" not in triplet.info:
+        raise ValueError("this triplet's info holds no driving shape (a cached triplet): make it with make_triplet")
+    dom = domain(config.domain)
+    rest = dom.shaped_rest(dom.template(config.driving_resolution), dom.shape(**triplet.info["driving_shape"]))[0]
+    return centre(rest)[triplet.driving_perm]
+
+
 def save_triplet(path: Path, triplet: Triplet) -> None:
     """Write a triplet as .npz atomically (temporary file, then rename)."""
     arrays = {k: v for k, v in asdict(triplet).items() if k != "info"}

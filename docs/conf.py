@@ -33,7 +33,7 @@ include_patterns = ["docs/**.md", "notebooks/[0-9][0-9]_*.ipynb", "data_gen/COVE
                     "benchmarks/rest_driver_mild3.md",
                     "benchmarks/init_mix.md",
                     "benchmarks/learning_curve.md", "benchmarks/lineage_soup.md",
-                    "benchmarks/where_errors.md", "benchmarks/twist_gain.md",
+                    "benchmarks/where_errors.md", "benchmarks/twist_gain.md", "benchmarks/driving_turns.md",
                     "benchmarks/quadruped_longer.md", "benchmarks/head_attention.md"]
 # Pruned before the walk looks inside them (.venv alone holds thousands of files).
 exclude_patterns = [".venv", ".git", "docs/_build", "build", "runs", "data", "screenshots", ".cache", "**/__pycache__",

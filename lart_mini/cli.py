@@ -74,6 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--drive-correct", action="store_true", help=DRIVE_CORRECT_HELP)
     e.add_argument("--twist", action="store_true",
                    help="score the answer with every limb-like piece turned further about its own axis (last)")
+    e.add_argument("--driving-turns", action="store_true",
+                   help="score the answer re-made of the target's patches turned as the driving body's turn from "
+                        "its rest mesh (data_gen's; last)")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -140,6 +143,13 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--twist", action="store_true",
                     help="last, turn every limb-like piece of the answer further about its own axis (the model "
                          "under-twists limbs): slightly truer face normals")
+    tr.add_argument("--driving-turns", action="store_true",
+                    help="last, re-make every frame of the target's own patches turned as the driving body's turn "
+                         "from its rest mesh (known for --motion; give --driving-rest for your own frames): the limbs "
+                         "turned the driving body's way, much truer face normals")
+    tr.add_argument("--driving-rest", default=None,
+                    help="the driving body at rest, a mesh with the driving frames' vertices in their order (implies "
+                         "--driving-turns)")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

@@ -88,16 +88,18 @@ def evaluate(args) -> int:
         result = release_evaluation(model, body, samples=args.samples, body_samples=args.body_samples,
                                     smpl_samples=args.body_samples, mirror=args.mirror,
                                     self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
-                                    rest_driver=driver, drive_correct=args.drive_correct, twist=args.twist)
+                                    rest_driver=driver, drive_correct=args.drive_correct, twist=args.twist,
+                                    driving_turns=args.driving_turns)
     else:
         result = {"results": [evaluate(model, split, samples=args.samples, resolution=args.resolution, domain=body,
                                        mirror=args.mirror, self_correct=args.self_correct, via_rest=args.via_rest,
                                        rigid=args.rigid, rest_driver=driver, drive_correct=args.drive_correct,
-                                       twist=args.twist)
+                                       twist=args.twist, driving_turns=args.driving_turns)
                               for split in args.splits]}
     how = [word for word, on in (("mirror-averaged", args.mirror), ("self-corrected", args.self_correct),
                                  ("via the target at rest", args.via_rest), ("rigidly refined", args.rigid),
                                  ("fed the driving-corrected motion", args.drive_correct),
+                                 ("re-made by the driving body's turns", args.driving_turns),
                                  ("limbs turned further about their axes", args.twist)) if on]
     if driver is not None:
         how.append(f"answered by the rest driver {driver_name}")
@@ -108,7 +110,8 @@ def evaluate(args) -> int:
                                                "mirror": args.mirror, "self_correct": args.self_correct,
                                                "via_rest": args.via_rest, "rigid": args.rigid,
                                                "rest_driver": driver_name, "drive_correct": args.drive_correct,
-                                               "twist": args.twist, **result}, indent=2))
+                                               "twist": args.twist, "driving_turns": args.driving_turns,
+                                               **result}, indent=2))
     return 0
 
 

@@ -33,7 +33,8 @@ def rest_driver_for(choice: str, domain: str, via_rest: bool, shipped_model: boo
 
 
 def _read_driving(args):
-    """The driving sequence (T, N1, 3) and its faces: a file, a folder of frames, or a built-in motion."""
+    """The driving sequence (T, N1, 3), its faces and its body at rest (N1, 3) (None where not known):
+    a file, a folder of frames, or a built-in motion (whose rest mesh is known)."""
     import numpy as np
 
     from lart_mini.meshes.meshio import load_mesh, load_sequence
@@ -48,16 +49,17 @@ def _read_driving(args):
         motion = dom.motion.typical(args.motion)
         template = dom.template("small")
         shape = dom.sample_shape(np.random.default_rng(0))  # a fixed body of the shape space
-        return dom.pose(template, shape, motion, frame_times(args.frames)).astype(np.float32), template.faces
+        return (dom.pose(template, shape, motion, frame_times(args.frames)).astype(np.float32), template.faces,
+                dom.shaped_rest(template, shape)[0].astype(np.float32))
     path = Path(args.driving)
     if path.is_dir():
         sequence = load_sequence(path, args.up)
-        return sequence.vertices, sequence.faces
+        return sequence.vertices, sequence.faces, None
     if path.suffix.lower() == ".glb":
         from lart_mini.meshes.export import read_glb_frames
 
         frames = read_glb_frames(path)
-        return frames, load_mesh(path).faces
+        return frames, load_mesh(path).faces, None
     raise InputError(f"--driving must be a folder of frames or an animated .glb (from lart-mini transfer), got {path}")
 
 
@@ -80,7 +82,18 @@ def transfer(args) -> int:
         raise FileExistsError(f"{out} exists; pass --force to replace it")
     if args.mirror:
         check_symmetric(args.domain)
-    driving, driving_faces = _read_driving(args)
+    driving, driving_faces, driving_rest = _read_driving(args)
+    if args.driving_rest:
+        if args.motion:
+            raise InputError("--driving-rest is for your own --driving frames: a built-in --motion knows its body at rest")
+        driving_rest = load_mesh(args.driving_rest, args.up).vertices
+        if driving_rest.shape != driving.shape[1:]:
+            raise InputError(f"--driving-rest must have the driving frames' {driving.shape[1]} vertices, in their "
+                             f"order; {args.driving_rest} has {len(driving_rest)}")
+    elif args.driving_turns and driving_rest is None:
+        raise InputError("--driving-turns needs the driving body at rest: pass --driving-rest MESH (the driving "
+                         "frames' vertices at rest, in their order)")
+    turns = args.driving_turns or bool(args.driving_rest)
     target = load_mesh(args.target, args.up)
     from data_gen import domain
 
@@ -90,7 +103,8 @@ def transfer(args) -> int:
                       target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None,
                       rest_driver=rest_driver_for(args.rest_driver, args.domain, args.via_rest,
                                                args.checkpoint is None)[0],
-                      drive_correct=args.drive_correct, driving_faces=driving_faces, twist=args.twist).numpy()
+                      drive_correct=args.drive_correct, driving_faces=driving_faces, twist=args.twist,
+                      driving_rest=driving_rest if turns else None).numpy()
     frames = frames + (target.vertices.max(0) + target.vertices.min(0)) / 2  # back where the target stood
     if out.suffix.lower() == ".glb":
         export_glb(frames, target.faces, out, fps=args.fps, force=args.force)

@@ -13,12 +13,13 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset
+from data_gen.dataset import TripletConfig, TripletDataset, driving_rest
 
 from lart_mini.meshes.surface import edge_distortion, normal_error_deg
 from lart_mini.network.losses import pmd
 from lart_mini.network.model import LART
 from .drive_correct import drive_corrected
+from .driving_turns import remade
 from .inference import transfer
 from .mirror import MirrorAveraged, check_symmetric
 from .rigid import RigidRefiner
@@ -62,7 +63,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
              batch_size: int = 8, noise: float = 0.0, seed: int = 0,
              window: int | None = None, domain: str = "human", mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-             rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False) -> dict:
+             rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False,
+             driving_turns: bool = False) -> dict:
     """PMD (m^2) and surface quality of `model` and of the no-motion baseline on a split.
 
     Args:
@@ -86,6 +88,9 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             body (`lart_mini.pipeline.drive_correct`, with every option above), as `transfer` does.
         twist: score the answer with every elongated piece turned further about its own axis
             (`lart_mini.pipeline.twist`; last of all), as `transfer` does.
+        driving_turns: score the answer re-made by the driving body's turns from its rest mesh
+            (data_gen's, `data_gen.dataset.driving_rest`; `lart_mini.pipeline.driving_turns`),
+            as `transfer(driving_rest=...)` does, before `twist`.
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -97,10 +102,10 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         same for targets at rest and targets in a pose of their own (half each; a posed
         target is harder: the model must undo the target's pose as well as apply the driving one).
     """
-    ds = TripletDataset(TripletConfig(
-        split=split, frames=frames, driving_resolution=resolution,
-        target_resolution=target_resolution or resolution, length=samples, noise=noise, seed=seed,
-        domain=domain))
+    config = TripletConfig(split=split, frames=frames, driving_resolution=resolution,
+                           target_resolution=target_resolution or resolution, length=samples, noise=noise, seed=seed,
+                           domain=domain)
+    ds = TripletDataset(config)
     device = next(model.parameters()).device if model is not None else torch.device("cpu")
     if model is not None:
         model.eval()
@@ -115,20 +120,23 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
         driving = torch.stack([it["driving"] for it in items]).to(device)
         target = torch.stack([it["target"] for it in items]).to(device)
         gt = torch.stack([it["ground_truth"] for it in items]).to(device)
+        rests = torch.stack([torch.from_numpy(driving_rest(config, t)).float() for t in trips]).to(device) \
+            if driving_turns else None  # (B, N1, 3)
         pred = None
         if model is not None:
             if window is None:
                 # faces differ per sample (re-indexed to each sample's shuffled vertex order)
                 refiners = [RigidRefiner(tg, it["target_faces"]) for tg, it in zip(target, items)] if rigid or via_rest else None
                 pred = run(driving, target, refiners, [it["driving_faces"] for it in items],
-                           [it["target_faces"] for it in items])
+                           [it["target_faces"] for it in items], rests)
             else:  # one sample at a time: transfer takes one set of faces, and builds its refiner once
                 pred = torch.stack([transfer(model, d, tg, window=window, overlap=0, mirror=mirror,
                                              self_correct=self_correct, via_rest=via_rest, rigid=rigid,
                                              target_faces=it["target_faces"], rest=rest_body(domain),
                                              rest_driver=rest_driver, drive_correct=drive_correct,
-                                             driving_faces=it["driving_faces"], twist=twist)
-                                    for d, tg, it in zip(driving, target, items)])
+                                             driving_faces=it["driving_faces"], twist=twist,
+                                             driving_rest=None if rests is None else rests[b])
+                                    for b, (d, tg, it) in enumerate(zip(driving, target, items))])
         for b, (trip, it) in enumerate(zip(trips, items)):
             rows.append({"family": trip.info["family"],
                          "target": "target at rest" if trip.info["target_at_rest"] else "target posed",
@@ -144,7 +152,8 @@ def answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bo
     """What `evaluate` scores, (driving, target, refiners) -> answer: the model, its mirror average,
     either self-corrected, any of them blended via the target at rest (`refiners`: each target's
     RigidRefiner, for `via_rest`; the answers `rest_driver`'s when one is given, as `transfer`
-    does); None without a model."""
+    does); None without a model. Via rest, a dict passed as `keep` is given the targets' estimates
+    at rest (`via_rest.via_rest`)."""
     if model is None:
         return None
     if rest_driver is not None and not via_rest:
@@ -156,28 +165,34 @@ def answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bo
     alpha, top = answer_setting(self_correct, via_rest, rest_driver is not None)
     final = SelfCorrected(answerer, alpha=alpha)  # alpha 0: the answerer itself
     if not via_rest:
-        return lambda driving, target, refiners=None: final(driving, target)
+        return lambda driving, target, refiners=None, keep=None: final(driving, target)
     rest, unposer = rest_body(domain), SelfCorrected(plain, alpha=UNPOSE_ALPHA)
-    return lambda driving, target, refiners: blend_via_rest(final, driving, target, refiners, rest, unpose=unposer,
-                                                            top=top)
+    return lambda driving, target, refiners, keep=None: blend_via_rest(final, driving, target, refiners, rest,
+                                                                       unpose=unposer, top=top, keep=keep)
 
 
 def whole_pipeline(run, rigid: bool, drive_correct: bool, twist: bool = False):
     """`answering`'s run, rigidly refined with `rigid`, fed the corrected driving sequence with
-    `drive_correct` and turned last with `twist` (as `transfer`: not on the driving body's own
-    transfer): (driving, target, refiners, driving faces, target faces (one (F, 3) per sample each))
-    -> answer."""
+    `drive_correct`, re-made by the driving body's turns where its rests are given and turned last
+    with `twist` (as `transfer`: not on the driving body's own transfer): (driving, target,
+    refiners, driving faces, target faces (one (F, 3) per sample each), driving rests ((B, N1, 3)
+    or None)) -> answer."""
     if run is None:
         return None
 
-    def refined(driving, target, refiners):
-        pred = run(driving, target, refiners)
+    def refined(driving, target, refiners, keep=None):
+        pred = run(driving, target, refiners, keep)
         return torch.stack([refine(p) for refine, p in zip(refiners, pred)]) if rigid else pred
 
-    def whole(driving, target, refiners, driving_faces, target_faces):
+    def whole(driving, target, refiners, driving_faces, target_faces, driving_rests=None):
+        given = driving  # the driving body's turns are the frames' own, not the corrected ones'
         if drive_correct:  # the driving bodies are targets too, refined the same way
             driving = drive_corrected(refined, driving, None if refiners is None else driving_faces)
-        pred = refined(driving, target, refiners)
+        kept: dict = {}
+        pred = refined(driving, target, refiners, kept)
+        if driving_rests is not None:
+            pred = torch.stack([remade(p, d, t, r, f, kept, b) for b, (p, d, t, r, f)
+                                in enumerate(zip(pred, given, target, driving_rests, target_faces))])
         return torch.stack([TwistGain(t, f)(p) for t, f, p in zip(target, target_faces, pred)]) if twist else pred
     return whole
 

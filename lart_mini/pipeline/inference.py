@@ -14,6 +14,7 @@ from lart_mini.network.losses import centre
 from lart_mini.network.model import LART
 from .checkpoint import CHECKPOINTS, load_model, shipped
 from .drive_correct import drive_corrected
+from .driving_turns import remade
 from .mirror import mirror_average
 from .rigid import RigidRefiner
 from .self_correct import self_correct as correct_by_self_transfer
@@ -64,7 +65,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
              scale: tuple[float, float] = HUMAN_SCALE, mirror: bool = False,
              self_correct: bool = False, via_rest: bool = False, rigid: bool = False, target_faces=None,
              rest: torch.Tensor | None = None, rest_driver: LART | None = None, drive_correct: bool = False,
-             driving_faces=None, twist: bool = False) -> torch.Tensor:
+             driving_faces=None, twist: bool = False, driving_rest: torch.Tensor | None = None) -> torch.Tensor:
     """Transfer a driving sequence of any length onto a target, each frame computed once.
 
     The temporal Transformer sees windows of `window` frames stepping by `window - overlap`;
@@ -125,6 +126,14 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             PMD hardly sees and the face normals do. Needs `target_faces`; chosen on top of the
             best setting on the human's seen split, where it betters the normals a little, on
             the unseen families a little worse (benchmarks/twist_gain.md).
+        driving_rest: FloatTensor of shape (N1, 3) or (B, N1, 3), metres: the driving body at
+            rest, in the driving frames' vertex order and units. Given, the answer (every option
+            above) is re-made of the target's own patches at rest, each turned as the driving
+            body's counterpart turns from that rest to the frame (`lart_mini.pipeline.driving_turns`):
+            the limbs turned the driving body's way. The target at rest is the target itself, or
+            with `via_rest` and a posed target its estimate at rest (the share of the driving
+            body's turns then `driving_turns.POSED_SHARE`); without `via_rest` the target is
+            taken to be at rest. Needs `target_faces`.
 
     Returns:
         FloatTensor of shape (T, N2, 3) or (B, T, N2, 3) (matching the input), centred
@@ -149,9 +158,10 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     if driving.shape[0] != target.shape[0]:
         raise InputError(f"driving and target must have the same batch size, got shapes "
                          f"{tuple(driving.shape)} and {tuple(target.shape)}")
-    if rigid or via_rest or twist:  # before the model runs, so a bad mesh costs nothing
+    if rigid or via_rest or twist or driving_rest is not None:  # before the model runs, so a bad mesh costs nothing
         if target_faces is None:
-            option = "rigid refinement" if rigid else "via_rest" if via_rest else "twist"
+            option = ("rigid refinement" if rigid else "via_rest" if via_rest else "twist" if twist
+                      else "driving_rest (the driving body's turns)")
             raise InputError(f"{option} needs the target's triangles: pass target_faces=(F, 3) indices")
         target_faces = check_faces(target_faces, target.shape[1], "target_faces")
     if drive_correct and (rigid or via_rest):  # the driving body is a target too, refined the same way
@@ -159,6 +169,11 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
             raise InputError("drive_correct with rigid refinement or via_rest needs the driving mesh's "
                              "triangles: pass driving_faces=(F1, 3) indices")
         driving_faces = check_faces(driving_faces, driving.shape[2], "driving_faces")
+    if driving_rest is not None:
+        driving_rest, _ = _as_batch(driving_rest, 3, "driving_rest")
+        if driving_rest.shape[0] not in (1, driving.shape[0]) or driving_rest.shape[1] != driving.shape[2]:
+            raise InputError(f"driving_rest must be the driving body at rest, ({driving.shape[2]}, 3) or "
+                             f"({driving.shape[0]}, {driving.shape[2]}, 3), got {tuple(driving_rest.shape)}")
     if rest_driver is not None and not via_rest:
         raise InputError("rest_driver answers onto the target brought to rest: pass via_rest=True with it")
     if via_rest:
@@ -195,15 +210,21 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     alpha, top = answer_setting(self_correct, via_rest, rest_driver is not None)
     final = corrected(alpha, answer if rest_driver is None else answer_of(rest_driver))  # alpha 0: the answer itself
 
-    def whole(driving, target, refiners):  # the answer with every option, centred, in metres
+    def whole(driving, target, refiners, keep=None):  # the answer with every option, centred, in metres
         out = (blend_via_rest(final, driving, target, refiners, centre(rest.to(device, dtype)),
-                              unpose=corrected(UNPOSE_ALPHA), top=top, frames=frames)
+                              unpose=corrected(UNPOSE_ALPHA), top=top, frames=frames, keep=keep)
                if via_rest else final(driving, target))
         return torch.stack([refine(o) for refine, o in zip(refiners, out)]) if rigid else out
 
+    given = driving  # the driving frames as they are: the turns are theirs, not the corrected ones
     if drive_correct:  # the driving body is a target too, refined the same way
         driving = drive_corrected(whole, driving, [driving_faces] * len(driving) if rigid or via_rest else None)
-    out = whole(driving, target, refiners)
+    kept: dict = {}  # the target's estimate at rest, from via_rest
+    out = whole(driving, target, refiners, kept)
+    if driving_rest is not None:
+        d_rest = centre(driving_rest.to(device, dtype) * d_scale).expand(len(target), -1, -1)
+        out = torch.stack([remade(o, d, t, r, target_faces, kept, b)
+                           for b, (o, d, t, r) in enumerate(zip(out, given, target, d_rest))])
     if twist:  # on the answer alone: the driving body's self-transfer above is not turned
         out = torch.stack([TwistGain(t, target_faces)(o) for t, o in zip(target, out)])
     out = out / t_scale  # back in the target's own units

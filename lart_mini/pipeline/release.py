@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import torch
 
-from data_gen.dataset import TripletConfig, TripletDataset, make_triplet
+from data_gen.dataset import TripletConfig, TripletDataset, driving_rest, make_triplet
 from data_gen.variants import VARIANTS, variant_triplet
 from lart_mini.network.model import LART
 from .evaluation import answering, evaluate, sample_scores, summary, whole_pipeline
@@ -21,7 +21,8 @@ from .rigid import RigidRefiner
 def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
                     variants: tuple[str, ...] = VARIANTS, seed: int = 0, mirror: bool = False,
                     self_correct: bool = False, via_rest: bool = False, rigid: bool = False,
-                    rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False) -> dict:
+                    rest_driver: LART | None = None, drive_correct: bool = False, twist: bool = False,
+                    driving_turns: bool = False) -> dict:
     """PMD and surface quality on target bodies that are not the template's own (human).
 
     For each variant of `data_gen.variants` (locally subdivided extremities, uniform
@@ -29,7 +30,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
     first `samples` of a split are scored as `evaluate` does, beside the same samples with
     the template's own target ("original"). On a subdivided body PMD is taken on the
     original vertices only, so it compares with "original" sample for sample. `mirror`,
-    `self_correct`, `via_rest`, `rigid`, `rest_driver`, `drive_correct`, `twist`: as `evaluate`.
+    `self_correct`, `via_rest`, `rigid`, `rest_driver`, `drive_correct`, `twist`, `driving_turns`:
+    as `evaluate`.
 
     Returns:
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
@@ -44,8 +46,9 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
             trip = make_triplet(config, i) if variant == "original" else variant_triplet(config, i, variant)
             it = TripletDataset.tensors(trip)
             refiners = [RigidRefiner(it["target"], it["target_faces"])] if rigid or via_rest else None
+            rests = torch.from_numpy(driving_rest(config, trip)).float()[None] if driving_turns else None
             pred = None if model is None else run(it["driving"][None], it["target"][None], refiners,
-                                                  [it["driving_faces"]], [it["target_faces"]])[0]
+                                                  [it["driving_faces"]], [it["target_faces"]], rests)[0]
             rows.append(sample_scores(pred, it["target"], it["ground_truth"], it["target_faces"],
                                       keep=trip.info.get("n_original")))
         out[variant] = {"samples": samples, **summary(rows, model is not None)}
@@ -55,7 +58,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
 def release_evaluation(model: LART, domain: str = "human", samples: int = 128, body_samples: int = 32,
                        smpl_samples: int = 32, mirror: bool = False, self_correct: bool = False,
                        via_rest: bool = False, rigid: bool = False, rest_driver: LART | None = None,
-                       drive_correct: bool = False, twist: bool = False) -> dict:
+                       drive_correct: bool = False, twist: bool = False, driving_turns: bool = False) -> dict:
     """Everything a shipped checkpoint is reported with (`lart-mini release` and `evaluate`).
 
     The seen and unseen splits (with per-family means) on `samples` each; for the human also
@@ -64,11 +67,12 @@ def release_evaluation(model: LART, domain: str = "human", samples: int = 128, b
     `self_correct`, `via_rest`, `rigid`: all of it for the model's mirror average
     (`lart_mini.pipeline.mirror`), self-corrected (`lart_mini.pipeline.self_correct`), blended
     via the target at rest (`lart_mini.pipeline.via_rest`), rigidly refined
-    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`, `drive_correct`, `twist`:
-    as `evaluate`.
+    (`lart_mini.pipeline.rigid`), or any of them together; `rest_driver`, `drive_correct`, `twist`,
+    `driving_turns`: as `evaluate`.
     """
     how = {"mirror": mirror, "self_correct": self_correct, "via_rest": via_rest, "rigid": rigid,
-           "rest_driver": rest_driver, "drive_correct": drive_correct, "twist": twist}
+           "rest_driver": rest_driver, "drive_correct": drive_correct, "twist": twist,
+           "driving_turns": driving_turns}
     out = {"results": [evaluate(model, split, samples=samples, domain=domain, **how)
                        for split in ("seen", "unseen")]}
     if domain == "human":

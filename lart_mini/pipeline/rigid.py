@@ -226,6 +226,32 @@ class RigidRefiner:
         return torch.from_numpy(out[0] if p.ndim == 2 else out).to(answer.device, answer.dtype)
 
 
+    def placed(self, answer: torch.Tensor, turns: np.ndarray) -> torch.Tensor:
+        """The surface made of the target's patches turned by given rotations, pulled towards `answer`.
+
+        The energy's minimiser X for fixed rotations (one solve, no rounds): where `__call__`
+        takes each patch's rotation from the answer itself, here the caller gives it
+        (`lart_mini.pipeline.driving_turns`: the driving body's own turns).
+
+        Args:
+            answer: FloatTensor of shape (T, N, 3), metres, in the target's vertex order.
+            turns: array of shape (T, M, 3, 3), each patch's rotation from the target onto frame t.
+
+        Returns:
+            FloatTensor of shape (T, N, 3), the answer's dtype and device.
+        """
+        n, m = len(self._pull), self.patches
+        if answer.dim() != 3 or answer.shape[-2:] != (n, 3):
+            raise InputError(f"the answer to place must have shape (T, {n}, 3), got {tuple(answer.shape)}")
+        if turns.shape != (len(answer), m, 3, 3):
+            raise InputError(f"the patches' turns must have shape ({len(answer)}, {m}, 3, 3), got {turns.shape}")
+        frames = answer.detach().cpu().double().numpy()
+        T = len(frames)
+        columns = frames.transpose(1, 0, 2).reshape(n, 3 * T)  # (N, T * 3): frames side by side
+        stacked = turns.transpose(3, 1, 0, 2).reshape(3 * m, 3 * T)  # R[t, c, b, a] at row (a, c), column (t, b)
+        x = self._solve(self._turned @ stacked + self._pull[:, None] * columns)  # (N, T * 3)
+        return torch.from_numpy(x.reshape(n, T, 3).transpose(1, 0, 2).copy()).to(answer.device, answer.dtype)
+
 def refine(answer: torch.Tensor, target, faces, weight: float = WEIGHT, iterations: int = ITERATIONS,
            anchors: int = ANCHORS) -> torch.Tensor:
     """`RigidRefiner(target, faces, weight, iterations, anchors)(answer)`: answer (T, N, 3) or (N, 3), metres."""

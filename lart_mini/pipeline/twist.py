@@ -76,6 +76,75 @@ def twist_angles(r: np.ndarray, axis: np.ndarray) -> np.ndarray:
     return 2 * np.arctan2((v * axis).sum(-1) / np.maximum(4 * w, 1e-12), w)
 
 
+class Pieces:
+    """Overlapping pieces of a surface, their long axes, and their turns (all surface integrals).
+
+    Around each of `anchors` farthest-point samples (the rigid refinement's patch anchors,
+    `rigid.patches`, in the same order), the surface within `radius` x sqrt(its area) along the
+    mesh's edges, each vertex weighted by its area share times a kernel falling smoothly to 0
+    at that reach.
+
+    Args:
+        vertices: array of shape (N, 3), metres: the surface the pieces are cut from (`rest`).
+        faces: int array of shape (F, 3), checked.
+        radius, anchors: see `RADIUS` and `rigid.ANCHORS` (capped by N).
+
+    Attributes:
+        rest: (N, 3) float64, the vertices. axis: (M, 3) each piece's long axis (unit).
+        elongation: (M,) 1 - l2 / l1 of its covariance's two largest eigenvalues, in [0, 1].
+    """
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, radius: float = RADIUS, anchors: int = ANCHORS) -> None:
+        q = np.asarray(vertices, dtype=np.float64)
+        n, m = len(q), min(anchors, len(q))
+        share = vertex_areas(torch.from_numpy(q), torch.from_numpy(faces))[:, 0].numpy()  # (N,), sums to 1
+        import trimesh  # here, as the package's other users do: importing it costs start-up time
+
+        reach = radius * np.sqrt(trimesh.triangles.area(q[faces]).sum())  # metres, from the surface's area
+        # the pieces' centres: the rigid refinement's patch anchors (`rigid.patches` grows its patches from them)
+        centres = farthest_point_indices(torch.from_numpy(q)[None], m)[0].numpy()  # (M,)
+        dist = csgraph.dijkstra(edge_lengths(q, faces), directed=False, indices=centres, limit=reach)  # (M, N), inf beyond
+        rows, cols = np.nonzero(np.isfinite(dist))
+        # a kernel falling smoothly to 0 at the reach, times the surface's shares: surface integrals
+        kernel = sparse.csr_matrix((share[cols] * (1 - dist[rows, cols] / reach) ** 2, (rows, cols)), shape=(m, n))
+        total = np.asarray(kernel.sum(1)).ravel()  # > 0: every piece holds its centre
+        self._mean = (sparse.diags(1 / total) @ kernel).tocsr()  # (M, N), rows sum to 1: a piece's mean
+        held = np.asarray(kernel.sum(0)).ravel()
+        # (N, M), rows sum to 1 (0 for a vertex in no piece): a vertex's blend of the pieces' turns
+        self._blend = (sparse.diags(np.where(held > 0, 1 / np.maximum(held, 1e-300), 0.0)) @ kernel.T).tocsr()
+        self.rest = q
+        mean = self._mean @ q  # (M, 3)
+        cov = (self._mean @ (q[:, :, None] * q[:, None, :]).reshape(n, 9)).reshape(m, 3, 3) \
+            - mean[:, :, None] * mean[:, None, :]
+        values, vectors = np.linalg.eigh(cov)  # ascending
+        self.axis = vectors[:, :, 2]  # (M, 3), unit
+        self.elongation = 1 - values[:, 1] / np.maximum(values[:, 2], 1e-30)  # (M,), in [0, 1]
+
+    def rotations(self, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+        """(M, 3, 3): each piece's best rotation (Kabsch, its kernel's weights) turning src (N, 3) onto dst (N, 3).
+
+        src and dst are any two point sets in the pieces' vertex order (the rest, an answer, or
+        another body's points at each vertex's counterpart).
+        """
+        n = len(self.rest)
+        s_mean, d_mean = self._mean @ src, self._mean @ dst  # (M, 3)
+        cross = (self._mean @ (src[:, :, None] * dst[:, None, :]).reshape(n, 9)).reshape(-1, 3, 3) \
+            - s_mean[:, :, None] * d_mean[:, None, :]
+        return nearest_rotations(cross)
+
+    def turned(self, frame: np.ndarray, turns: np.ndarray) -> np.ndarray:
+        """(N, 3): `frame` (N, 3) with each piece turned by turns (M, 3, 3) about its centroid, blended.
+
+        A piece's turn E moves x by (E - I)(x - centroid); a vertex moves by the blend of its
+        pieces' moves (small turns add nearly as rotations would), so they join without a seam.
+        """
+        n = len(frame)
+        extra = turns - np.eye(3)
+        linear = (self._blend @ extra.reshape(-1, 9)).reshape(n, 3, 3)  # (N, 3, 3)
+        pivot = self._blend @ np.einsum("mab,mb->ma", extra, self._mean @ frame)  # (N, 3): the blend of (E - I) centroid
+        return frame + np.einsum("nab,nb->na", linear, frame) - pivot
+
+
 class TwistGain:
     """Everything of the correction that depends on the target alone, and the correction itself.
 
@@ -93,29 +162,9 @@ class TwistGain:
             raise InputError(f"the twist gain must be a finite number >= 0, got {gain}")
         if not radius > 0:
             raise InputError(f"the twist pieces' radius must be positive, got {radius}")
-        self.gain, n = gain, len(q)
-        m = min(anchors, n)
-        share = vertex_areas(torch.from_numpy(q), torch.from_numpy(f))[:, 0].numpy()  # (N,), sums to 1
-        import trimesh  # here, as the package's other users do: importing it costs start-up time
-
-        reach = radius * np.sqrt(trimesh.triangles.area(q[f]).sum())  # metres, from the surface's area
-        # the pieces' centres: the rigid refinement's patch anchors (`rigid.patches` grows its patches from them)
-        centres = farthest_point_indices(torch.from_numpy(q)[None], m)[0].numpy()  # (M,)
-        dist = csgraph.dijkstra(edge_lengths(q, f), directed=False, indices=centres, limit=reach)  # (M, N), inf beyond
-        rows, cols = np.nonzero(np.isfinite(dist))
-        # a kernel falling smoothly to 0 at the reach, times the surface's shares: surface integrals
-        kernel = sparse.csr_matrix((share[cols] * (1 - dist[rows, cols] / reach) ** 2, (rows, cols)), shape=(m, n))
-        total = np.asarray(kernel.sum(1)).ravel()  # > 0: every piece holds its centre
-        self._mean = (sparse.diags(1 / total) @ kernel).tocsr()  # (M, N), rows sum to 1: a piece's mean
-        held = np.asarray(kernel.sum(0)).ravel()
-        # (N, M), rows sum to 1 (0 for a vertex in no piece): a vertex's blend of the pieces' turns
-        self._blend = (sparse.diags(np.where(held > 0, 1 / np.maximum(held, 1e-300), 0.0)) @ kernel.T).tocsr()
-        self._q, self._q_mean = q, self._mean @ q  # (N, 3), (M, 3)
-        cov = (self._mean @ (q[:, :, None] * q[:, None, :]).reshape(n, 9)).reshape(m, 3, 3) \
-            - self._q_mean[:, :, None] * self._q_mean[:, None, :]
-        values, vectors = np.linalg.eigh(cov)  # ascending
-        self.axis = vectors[:, :, 2]  # (M, 3), unit
-        self.elongation = 1 - values[:, 1] / np.maximum(values[:, 2], 1e-30)  # (M,), in [0, 1]
+        self.gain = gain
+        self.pieces = Pieces(q, f, radius, anchors)
+        self.axis, self.elongation = self.pieces.axis, self.pieces.elongation
 
     def __call__(self, answer: torch.Tensor) -> torch.Tensor:
         """The corrected answer.
@@ -126,7 +175,7 @@ class TwistGain:
         Returns:
             FloatTensor of the same shape, dtype and device.
         """
-        n = len(self._q)
+        n = len(self.pieces.rest)
         if answer.dim() not in (2, 3) or answer.shape[-2:] != (n, 3):
             raise InputError(f"the answer to turn must have shape (T, {n}, 3) or ({n}, 3), got {tuple(answer.shape)}")
         if self.gain == 0:
@@ -135,16 +184,9 @@ class TwistGain:
         frames = p[None] if p.ndim == 2 else p  # (T, N, 3)
         out = np.empty_like(frames)
         for t, frame in enumerate(frames):
-            p_mean = self._mean @ frame  # (M, 3)
-            cross = (self._mean @ (self._q[:, :, None] * frame[:, None, :]).reshape(n, 9)).reshape(-1, 3, 3) \
-                - self._q_mean[:, :, None] * p_mean[:, None, :]
-            r = nearest_rotations(cross)  # (M, 3, 3): turns the target's piece onto the answer's
+            r = self.pieces.rotations(self.pieces.rest, frame)  # (M, 3, 3): turns the target's pieces onto the answer's
             theta = twist_angles(r, self.axis)  # (M,)
-            extra = rotations(np.einsum("mab,mb->ma", r, self.axis), self.gain * self.elongation * theta) - np.eye(3)
-            # a piece's turn moves x by (E - I)(x - centroid); the moves blended (small turns add
-            # nearly as rotations would)
-            linear = (self._blend @ extra.reshape(-1, 9)).reshape(n, 3, 3)  # (N, 3, 3)
-            pivot = self._blend @ np.einsum("mab,mb->ma", extra, p_mean)  # (N, 3): the blend of (E - I) centroid
-            out[t] = frame + np.einsum("nab,nb->na", linear, frame) - pivot
+            extra = rotations(np.einsum("mab,mb->ma", r, self.axis), self.gain * self.elongation * theta)
+            out[t] = self.pieces.turned(frame, extra)
         out = out[0] if p.ndim == 2 else out
         return torch.from_numpy(out).to(answer.device, answer.dtype)

@@ -160,7 +160,7 @@ def at_rest(run, target: torch.Tensor, refiners, rest: torch.Tensor, frames: int
 
 def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: torch.Tensor, unpose=None,
              top: float = SHARE, ramp: tuple[float, float] = RAMP, frames: int | None = None,
-             rounds: int = ROUNDS) -> torch.Tensor:
+             rounds: int = ROUNDS, keep: dict | None = None) -> torch.Tensor:
     """`run(driving, target)` blended with `run(driving, at_rest(unpose, ...))` by `share`.
 
     Args:
@@ -175,6 +175,9 @@ def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: t
         top, ramp: see `share` (top 0: `run` unchanged).
         frames: T of the unposing's driving sequence (the window `run` feeds its model; default T).
         rounds: see `at_rest`.
+        keep: a dict to be given the estimates at rest ("estimate", (B, N2, 3)) and their
+            `distance` from the target ("distance", (B,)), for a caller that uses them again
+            (`transfer(driving_rest=...)`); nothing is kept when `top` is 0.
 
     Returns:
         FloatTensor of shape (B, T, N2, 3), metres, in the target's vertex order.
@@ -183,7 +186,10 @@ def via_rest(run, driving: torch.Tensor, target: torch.Tensor, refiners, rest: t
     if top == 0:
         return direct
     estimate = at_rest(unpose or run, target, refiners, rest, frames or driving.shape[1], rounds)
-    s = share(distance(estimate, target), top, ramp)  # (B,)
+    moved = distance(estimate, target)  # (B,)
+    if keep is not None:
+        keep.update(estimate=estimate, distance=moved)
+    s = share(moved, top, ramp)  # (B,)
     if not bool((s > 0).any()):  # every target is at rest already: nothing to blend
         return direct
     return direct + s[:, None, None, None] * (run(driving, estimate) - direct)
