@@ -22,7 +22,8 @@ driving body's rest estimated by the model instead (its first frame brought to r
 
 `--release`: the chosen share (`driving_turns.POSED_SHARE`) against the best setting on the
 release evaluation's samples (seed 0; 128 seen and 128 unseen at 1,200 target vertices, 32 seen
-at 6,890), paired: the same answers before and after.
+at 6,890), paired: the same answers before and after. `--quadruped` and `--hand`: the same on
+the first 64 samples a split of theirs, the quadruped with its best setting, the hand via rest.
 """
 from __future__ import annotations
 
@@ -37,15 +38,16 @@ import torch
 import lart_mini.pipeline.inference as inference
 import lart_mini.pipeline.via_rest as via_rest_module
 from data_gen.dataset import TripletConfig, TripletDataset, driving_rest
+from data_gen.domains import domain
 from lart_mini.bench.transfer_speed import cpu_model
 from lart_mini.meshes.surface import normal_error_deg
 from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.driving_turns import POSED_SHARE, DrivingTurns
 from lart_mini.pipeline.evaluation import bootstrap_ci
 from lart_mini.pipeline.inference import load_pretrained, transfer
-from lart_mini.pipeline.via_rest import RAMP, REST_DRIVER, distance
+from lart_mini.pipeline.via_rest import RAMP, REST_DRIVER, distance, rest_body
 
-from explore_mild import BEST, SAMPLES, SMPL_SAMPLES
+from explore_mild import BEST, QUADRUPED_BEST, SAMPLES, SMPL_SAMPLES
 from mirror_best import vertices
 from release_pairs import append, paired, paired_release, paired_tables, setting_rows
 
@@ -80,10 +82,13 @@ class Captured:
 
         inference.remade, via_rest_module.at_rest = remade, at_rest
 
-    def run(self, model, driver, t, rest):
+    def run(self, model, driver, t, driving_rest, how=None, **extra):
+        """`transfer` with `how` (default the human's best, `driver` answering) and `driving_rest`:
+        (remade's arguments, its answer, transfer's answer)."""
         self.calls.clear(), self.rests.clear()
         out = transfer(model, t["driving"], t["target"], rest_driver=driver, target_faces=t["target_faces"],
-                       driving_faces=t["driving_faces"], driving_rest=rest, **BEST)
+                       driving_faces=t["driving_faces"], driving_rest=driving_rest, **(BEST if how is None else how),
+                       **extra)
         (args, made), = self.calls
         return args, made, out
 
@@ -202,8 +207,44 @@ def release(threads: int) -> None:
     append(OUT, text)
 
 
+def other(name: str, threads: int, samples: int = 64) -> None:
+    """The quadruped (its best, `--via-rest --drive-correct`, self-corrected) and the hand (via rest;
+    it has no best setting) before and after the driving body's turns, paired, appended to OUT."""
+    torch.set_num_threads(threads)
+    start = time.time()
+    model = load_pretrained(f"{name}_small")
+    how = QUADRUPED_BEST if name == "quadruped" else {"via_rest": True}
+    extra = {"scale": domain(name).scale, "rest": rest_body(name)}
+    cap = Captured()
+
+    def rows_of(split, count, resolution):
+        config = TripletConfig(split=split, frames=3, length=count, seed=0, domain=name)
+
+        def answers(t, wanted):
+            (answer, *_), _, out = cap.run(model, None, t, torch.from_numpy(driving_rest(config, t["triplet"])).float(),
+                                           how, **extra)
+            return {BEFORE: answer, "chosen": out}
+        return paired(setting_rows(TripletDataset(config), answers, [BEFORE, "chosen"]), BEFORE, "chosen")
+
+    summary, families, got = paired_release((("seen", samples, "small"), ("unseen", samples, "small")), rows_of)
+    normals = [f"- {split}: {np.mean([r['normals_before'] for r in rows]):.2f} -> "
+               f"{np.mean([r['normals_chosen'] for r in rows]):.2f} degrees" for split, rows in got.items()]
+    setting = "`--via-rest --drive-correct`, self-corrected (its best)" if name == "quadruped" else "`--via-rest`"
+    text = [f"## The {name}: {setting}, then with the driving body's turns", "",
+            f"`python benchmarks/driving_turns.py --{name} {threads}`; torch {torch.__version__}, "
+            f"{threads} thread{'s' if threads != 1 else ''}, {cpu_model()}, {(time.time() - start) / 60:.1f} min. "
+            f"`{name}_small`, the release evaluation's first {samples} samples a split (seed 0), {setting} before, the "
+            "same answers re-made with the driving body's rest mesh (data_gen's) after, at the human's posed share; "
+            "reported, nothing chosen on it. PMD x 1e-4, paired gain before - after with its 95% bootstrap interval "
+            "and the samples it is better on.", "",
+            *paired_tables(summary, families), "Face normals to two decimals:", "", *normals]
+    append(OUT, text)
+
+
 if __name__ == "__main__":
-    if sys.argv[1:2] == ["--release"]:
+    if sys.argv[1] in ("--quadruped", "--hand"):
+        other(sys.argv[1][2:], int(sys.argv[2]) if len(sys.argv) > 2 else 2)
+    elif sys.argv[1:2] == ["--release"]:
         release(int(sys.argv[2]) if len(sys.argv) > 2 else 2)
     else:
         choose(int(sys.argv[1]) if len(sys.argv) > 1 else 2)

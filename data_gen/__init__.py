@@ -9,7 +9,7 @@ left = +X.
 """
 from .bodies.human import (DISTRIBUTION, FAMILIES, JOINT_NAMES, PARENTS, RESOLUTIONS, SEEN_FAMILIES,
                            UNSEEN_FAMILIES, Motion, Shape, humanoid, pose, sample_motion, sample_shape, shaped_rest)
-from .dataset import SPLITS, Triplet, TripletConfig, TripletDataset, centre, make_triplet
+from .dataset import SPLITS, Triplet, TripletConfig, TripletDataset, centre, driving_rest, make_triplet
 from .domains import DOMAINS, Domain, domain
 from .motions import FPS, frame_times
 from .render import render_grid
@@ -17,8 +17,8 @@ from .skeleton import Skeleton
 from .template import Template
 
 __all__ = [
-    "SPLITS", "Triplet", "TripletConfig", "TripletDataset", "centre", "make_triplet", "DOMAINS", "Domain", "domain",
-    "RESOLUTIONS", "humanoid", "FAMILIES", "FPS", "SEEN_FAMILIES", "UNSEEN_FAMILIES", "Motion",
+    "SPLITS", "Triplet", "TripletConfig", "TripletDataset", "centre", "driving_rest", "make_triplet", "DOMAINS", "Domain",
+    "domain", "RESOLUTIONS", "humanoid", "FAMILIES", "FPS", "SEEN_FAMILIES", "UNSEEN_FAMILIES", "Motion",
     "frame_times", "sample_motion", "pose", "render_grid", "DISTRIBUTION", "Shape", "sample_shape",
     "shaped_rest", "JOINT_NAMES", "PARENTS", "Skeleton", "Template",
 ]

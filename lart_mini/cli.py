@@ -76,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="score the answer with every limb-like piece turned further about its own axis (last)")
     e.add_argument("--driving-turns", action="store_true",
                    help="score the answer re-made of the target's patches turned as the driving body's turn from "
-                        "its rest mesh (data_gen's; last)")
+                        "its rest mesh (data_gen's; last; implies --via-rest)")
     e.set_defaults(func=commands.evaluate)
 
     r = sub.add_parser("release", help="ship a finished run in lart_mini/checkpoints/ with its log and evaluation")
@@ -146,10 +146,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--driving-turns", action="store_true",
                     help="last, re-make every frame of the target's own patches turned as the driving body's turn "
                          "from its rest mesh (known for --motion; give --driving-rest for your own frames): the limbs "
-                         "turned the driving body's way, much truer face normals")
+                         "turned the driving body's way, much truer face normals (implies --via-rest)")
     tr.add_argument("--driving-rest", default=None,
-                    help="the driving body at rest, a mesh with the driving frames' vertices in their order (implies "
-                         "--driving-turns)")
+                    help="the driving body at rest in the domain's rest pose (the human's: standing, arms 45 degrees "
+                         "down), a mesh with the driving frames' vertices in their order (implies --driving-turns)")
     tr.add_argument("--force", action="store_true", help="replace an existing output")
     tr.set_defaults(func=commands.transfer)
 

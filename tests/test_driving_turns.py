@@ -129,12 +129,18 @@ def test_transfer_re_makes_the_centred_answer_and_checks_its_inputs():
 
 def test_evaluate_scores_the_re_made_answer_on_both_paths():
     model = tiny_wrapped_model().float()
-    plain = evaluate(model, "seen", samples=2, batch_size=2)
-    made = evaluate(model, "seen", samples=2, batch_size=2, driving_turns=True)
+    plain = evaluate(model, "seen", samples=2, batch_size=2, via_rest=True)
+    made = evaluate(model, "seen", samples=2, batch_size=2, via_rest=True, driving_turns=True)
     assert made["no_motion_pmd"] == plain["no_motion_pmd"]
     assert made["normal_error_deg"] != plain["normal_error_deg"]
-    windowed = evaluate(model, "seen", samples=2, batch_size=2, driving_turns=True, window=3)
-    assert windowed["pmd"] == pytest.approx(made["pmd"], rel=1e-4)
+    windowed = evaluate(model, "seen", samples=2, batch_size=2, via_rest=True, driving_turns=True, window=3)
+    # The one-sample-at-a-time path (through `transfer`) scores the same answers, but for the patches:
+    # their anchors are farthest-point samples of each posed target's estimate at rest, which float
+    # rounding moves between a batch of two and one (without the turns the paths agree to 3e-6).
+    assert windowed["pmd"] == pytest.approx(made["pmd"], rel=2e-3)
+    assert abs(windowed["pmd"] - made["pmd"]) < 0.01 * abs(made["pmd"] - plain["pmd"])
+    with pytest.raises(ValueError, match="driving_turns needs via_rest"):
+        evaluate(model, "seen", samples=2, driving_turns=True)
 
 
 def test_cli_transfer_driving_turns(tmp_path, capsys):

@@ -80,6 +80,7 @@ def evaluate(args) -> int:
     from lart_mini.pipeline.run_config import pick_device
 
     path = args.checkpoint or str(CHECKPOINTS / PRETRAINED)
+    args.via_rest = args.via_rest or args.driving_turns  # a posed target is turned from its estimate at rest
     model, payload = load_model(path, map_location=pick_device(args.device))
     body = domain_of(payload)
     driver, driver_name = rest_driver_for(args.rest_driver, body, args.via_rest, args.checkpoint is None,

@@ -98,10 +98,11 @@ def transfer(args) -> int:
     from data_gen import domain
 
     model, _ = load_model(args.checkpoint or pretrained_for(args.domain))
+    via_rest = args.via_rest or turns  # a posed target is turned from its estimate at rest
     frames = transfer(model, driving, target.vertices, scale=domain(args.domain).scale, mirror=args.mirror,
-                      self_correct=args.self_correct, via_rest=args.via_rest, rigid=args.rigid,
-                      target_faces=target.faces, rest=rest_body(args.domain) if args.via_rest else None,
-                      rest_driver=rest_driver_for(args.rest_driver, args.domain, args.via_rest,
+                      self_correct=args.self_correct, via_rest=via_rest, rigid=args.rigid,
+                      target_faces=target.faces, rest=rest_body(args.domain) if via_rest else None,
+                      rest_driver=rest_driver_for(args.rest_driver, args.domain, via_rest,
                                                args.checkpoint is None)[0],
                       drive_correct=args.drive_correct, driving_faces=driving_faces, twist=args.twist,
                       driving_rest=driving_rest if turns else None).numpy()

@@ -10,6 +10,8 @@ pieces turned alike, whatever their proportions (the same joint angles turn the 
 `lart-mini transfer --motion NAME` makes its driving body, so it knows that rest mesh; for
 frames of your own it is an input (`--driving-rest`), and without it nothing here runs
 (estimated by the model, the driving body's rest is too far off: it gave no gain, below).
+It needs the two bodies to share a rest pose: the domain's (data_gen's; the human's stands with
+its arms 45 degrees down), which `via_rest` also brings a posed target to.
 
 So, given the driving rest D0 (N1, 3) and frames D_t:
 1. the target at rest Q0 is the target itself if it is at rest, else `via_rest`'s estimate of
@@ -23,11 +25,21 @@ So, given the driving rest D0 (N1, 3) and frames D_t:
    and pulled towards the pipeline's answer (`RigidRefiner.placed`, the refinement's energy
    and weight): the answer says where each piece goes, the driving body how it is turned.
 
-For a posed target, Q0 carries the model's error in unposing it, and the turns are taken as
+For a posed target, Q0 carries the model's error in unposing it, and the turns may be taken as
 a share `POSED_SHARE` of the way from the answer's own turns (of Q0's pieces) to the driving
 body's (a turn scaled along its shortest arc). Chosen by a rule fixed before its run on the
-human's seen split (samples of seed 1, not the release evaluation's;
-benchmarks/driving_turns.md).
+human's seen split (samples of seed 1, not the release evaluation's; benchmarks/driving_turns.md):
+of shares 0, 0.5 and 1, the lowest face-normal error among those not worse in PMD, on top of the
+package's best setting: share 1, PMD 2.620 -> 1.930 x 1e-4 at 1,200 target vertices (64 samples,
+better on 59) and 2.973 -> 2.189 at 6,890 (16, better on 15), face normals 7.46 -> 4.88 and
+10.05 -> 6.84 degrees. Targets at rest gain most (normals 6.9 -> 2.8 at 1,200 vertices), posed
+ones less (7.8 -> 6.2: their estimate at rest is the model's). With the driving body's rest
+estimated by the model instead (its first frame brought to rest as a target is), PMD 2.691 and
+normals 8.12: no gain, which is why the rest mesh is an input and never guessed.
+
+`transfer` applies it last (before `twist`), to the pipeline's whole answer; `lart-mini transfer
+--driving-turns` and `evaluate --driving-turns` turn `--via-rest` on with it, since a posed
+target must be turned from its estimate at rest.
 
 Dimensions: T frames, N1 driving vertices, N2 target vertices, M pieces (one per patch).
 """

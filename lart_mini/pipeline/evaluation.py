@@ -90,7 +90,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
             (`lart_mini.pipeline.twist`; last of all), as `transfer` does.
         driving_turns: score the answer re-made by the driving body's turns from its rest mesh
             (data_gen's, `data_gen.dataset.driving_rest`; `lart_mini.pipeline.driving_turns`),
-            as `transfer(driving_rest=...)` does, before `twist`.
+            as `transfer(driving_rest=...)` does, before `twist`. Needs `via_rest` (half the
+            targets are posed: each is turned from its estimate at rest).
 
     Returns:
         {"split", "samples", "no_motion_pmd" (m^2), "no_motion_normal_error_deg" (degrees),
@@ -106,6 +107,8 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
                            target_resolution=target_resolution or resolution, length=samples, noise=noise, seed=seed,
                            domain=domain)
     ds = TripletDataset(config)
+    if driving_turns and not via_rest:
+        raise ValueError("driving_turns needs via_rest=True: a posed target is turned from its estimate at rest")
     device = next(model.parameters()).device if model is not None else torch.device("cpu")
     if model is not None:
         model.eval()
