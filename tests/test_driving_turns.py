@@ -15,6 +15,7 @@ from lart_mini.meshes.validate import InputError
 from lart_mini.network.losses import centre, pmd
 from lart_mini.pipeline.driving_turns import DrivingTurns, partway
 from lart_mini.pipeline.evaluation import evaluate
+from lart_mini.pipeline.release import evaluate_bodies
 from lart_mini.pipeline.twist import rotations
 
 
@@ -139,8 +140,9 @@ def test_evaluate_scores_the_re_made_answer_on_both_paths():
     # rounding moves between a batch of two and one (without the turns the paths agree to 3e-6).
     assert windowed["pmd"] == pytest.approx(made["pmd"], rel=2e-3)
     assert abs(windowed["pmd"] - made["pmd"]) < 0.01 * abs(made["pmd"] - plain["pmd"])
-    with pytest.raises(ValueError, match="driving_turns needs via_rest"):
-        evaluate(model, "seen", samples=2, driving_turns=True)
+    for score in (evaluate, evaluate_bodies):
+        with pytest.raises(ValueError, match="driving_turns needs via_rest"):
+            score(model, samples=2, driving_turns=True, **({"split": "seen"} if score is evaluate else {}))
 
 
 def test_cli_transfer_driving_turns(tmp_path, capsys):

@@ -36,6 +36,9 @@ better on 59) and 2.973 -> 2.189 at 6,890 (16, better on 15), face normals 7.46 
 ones less (7.8 -> 6.2: their estimate at rest is the model's). With the driving body's rest
 estimated by the model instead (its first frame brought to rest as a target is), PMD 2.691 and
 normals 8.12: no gain, which is why the rest mesh is an input and never guessed.
+On the release evaluation's samples, paired with the best setting: seen 2.98 -> 2.20, unseen
+4.64 -> 3.04 (better on 127 of 128), face normals 7.67 -> 5.00 on seen and 9.04 -> 5.68 degrees
+at 6,890 target vertices. It costs 0.3 s once and 3 ms a frame at 6,890 target vertices.
 
 `transfer` applies it last (before `twist`), to the pipeline's whole answer; `lart-mini transfer
 --driving-turns` and `evaluate --driving-turns` turn `--via-rest` on with it, since a posed

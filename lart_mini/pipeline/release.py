@@ -37,6 +37,8 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
+    if driving_turns and not via_rest:
+        raise ValueError("driving_turns needs via_rest=True: a posed target is turned from its estimate at rest")
     run = whole_pipeline(answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid,
                          drive_correct, twist)
     out = {}

@@ -225,7 +225,6 @@ class RigidRefiner:
         out = x.reshape(n, T, 3).transpose(1, 0, 2)
         return torch.from_numpy(out[0] if p.ndim == 2 else out).to(answer.device, answer.dtype)
 
-
     def placed(self, answer: torch.Tensor, turns: np.ndarray) -> torch.Tensor:
         """The surface made of the target's patches turned by given rotations, pulled towards `answer`.
 
@@ -251,6 +250,7 @@ class RigidRefiner:
         stacked = turns.transpose(3, 1, 0, 2).reshape(3 * m, 3 * T)  # R[t, c, b, a] at row (a, c), column (t, b)
         x = self._solve(self._turned @ stacked + self._pull[:, None] * columns)  # (N, T * 3)
         return torch.from_numpy(x.reshape(n, T, 3).transpose(1, 0, 2).copy()).to(answer.device, answer.dtype)
+
 
 def refine(answer: torch.Tensor, target, faces, weight: float = WEIGHT, iterations: int = ITERATIONS,
            anchors: int = ANCHORS) -> torch.Tensor:
