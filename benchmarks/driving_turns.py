@@ -27,7 +27,6 @@ the first 64 samples a split of theirs, the quadruped with its best setting, the
 """
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -49,7 +48,8 @@ from lart_mini.pipeline.via_rest import RAMP, REST_DRIVER, distance, rest_body
 
 from explore_mild import BEST, QUADRUPED_BEST, SAMPLES, SMPL_SAMPLES
 from mirror_best import vertices
-from release_pairs import append, paired, paired_release, paired_tables, setting_rows
+from release_pairs import (append, chosen_in, paired, paired_release, paired_tables, setting_rows,
+                           write_choice)
 
 OUT = Path(__file__).with_suffix(".md")
 CHOICE_SAMPLES = {"small": 64, "smpl": 16}
@@ -169,16 +169,14 @@ def write(got: dict, keys: list[str], threads: int, seconds: float) -> None:
             "| target vertices | targets | samples | " + " | ".join(keys) + " |", "|---" * (len(keys) + 3) + "|",
             *kinds, "",
             f"Chosen by the rule: {chosen or 'none (the option is not recommended)'}.", ""]
-    OUT.write_text("\n".join(text))
-    OUT.with_suffix(".json").write_text(json.dumps({"chosen": chosen, "means": means}, indent=1) + "\n")
-    print("\n".join(text))
+    write_choice(OUT, text, chosen, means)
 
 
 def release(threads: int) -> None:
     """The chosen share against the best setting on the release evaluation's samples, paired, appended to OUT."""
     torch.set_num_threads(threads)
     start = time.time()
-    chosen = json.loads(OUT.with_suffix(".json").read_text())["chosen"]
+    chosen = chosen_in(OUT)
     if chosen != label(POSED_SHARE):
         raise SystemExit(f"driving_turns.POSED_SHARE is {POSED_SHARE}, the choice {chosen}: set it first")
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)

@@ -167,6 +167,19 @@ def body_table(got: dict) -> list[str]:
     return lines + [""]
 
 
+def write_choice(path, text: list[str], chosen, means: dict) -> None:
+    """Write a choice's figures file (markdown lines) and, beside it as .json, the choice and the
+    means it was made on (what the study's `--release` reads back); print the lines."""
+    path.write_text("\n".join(text))
+    path.with_suffix(".json").write_text(json.dumps({"chosen": chosen, "means": means}, indent=1) + "\n")
+    print("\n".join(text))
+
+
+def chosen_in(path):
+    """The choice `write_choice` recorded beside `path`."""
+    return json.loads(path.with_suffix(".json").read_text())["chosen"]
+
+
 def append(path, text: list[str]) -> None:
     """Append markdown lines to a benchmark's figures file, and print them."""
     with open(path, "a") as fh:

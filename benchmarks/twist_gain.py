@@ -38,7 +38,6 @@ samples, paired; appended to twist_gain.md).
 from __future__ import annotations
 
 import copy
-import json
 import sys
 import time
 from pathlib import Path
@@ -58,7 +57,8 @@ from lart_mini.pipeline.via_rest import REST_DRIVER
 # beside this script
 from explore_mild import BEST, SAMPLES, SMPL_SAMPLES
 from mirror_best import vertices
-from release_pairs import append, paired, paired_release, paired_tables, setting_rows
+from release_pairs import (append, chosen_in, paired, paired_release, paired_tables, setting_rows,
+                           write_choice)
 from where_errors import segment_rotation, turn_and_twist
 
 OUT = Path(__file__).with_suffix(".md")
@@ -178,16 +178,14 @@ def write(got: dict, need_err: list, threads: int, seconds: float) -> None:
             + " | PMD gain over gain 0 | samples better | normals, mean | arm turn | of it twist |",
             "|---" * (2 * len(means) + 6) + "|", *lines, "",
             f"Chosen by the rule: {chosen}.", ""]
-    OUT.write_text("\n".join(text))
-    OUT.with_suffix(".json").write_text(json.dumps({"chosen": chosen, "means": means}, indent=1) + "\n")
-    print("\n".join(text))
+    write_choice(OUT, text, chosen, means)
 
 
 def release(threads: int) -> None:
     """The chosen gain against the best setting on the release evaluation's samples, paired, appended to OUT."""
     torch.set_num_threads(threads)
     start = time.time()
-    chosen = json.loads(OUT.with_suffix(".json").read_text())["chosen"]
+    chosen = chosen_in(OUT)
     gain, limbs = next(v for v in VARIANTS if label(*v) == chosen)
     model, driver = load_pretrained("lart_small"), load_pretrained(REST_DRIVER)
 
