@@ -107,7 +107,7 @@ def choose(threads: int) -> None:
         for k in range(count):
             trip = ds.triplet(k)
             t = TripletDataset.tensors(trip)
-            (answer, driving, target, d_rest, faces, kept, index), made, out = cap.run(
+            (answer, driving, target, d_rest, faces, kept, index, _), made, out = cap.run(
                 model, driver, t, torch.from_numpy(driving_rest(config, trip)).float())
             posed = bool(kept["distance"][index] > RAMP[0])
             own = kept["estimate"][index] if posed else target

@@ -120,6 +120,12 @@ def test_transfer_re_makes_the_centred_answer_and_checks_its_inputs():
         expected = DrivingTurns(centred[b], f, centre(rest)[b])(plain[b], centre(driving[b]))
         assert float((out[b] - expected).abs().max()) < 1e-6
     assert float((out - plain).abs().max()) > 1e-4
+    # refined, the target's own refiner (built by transfer) is reused for a target that is its own rest
+    refined = transfer(model, driving, target, rigid=True, target_faces=f)
+    out = transfer(model, driving, target, rigid=True, driving_rest=rest, target_faces=f)
+    for b in range(2):
+        expected = DrivingTurns(centred[b], f, centre(rest)[b])(refined[b], centre(driving[b]))
+        assert float((out[b] - expected).abs().max()) < 1e-6
     with pytest.raises(InputError, match=rf"driving frames \(T, {len(v)}, 3\)"):
         DrivingTurns(v, f, rest[0])(plain[0], driving[0, :, :60])
     with pytest.raises(InputError, match="driving body at rest"):

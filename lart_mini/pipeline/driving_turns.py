@@ -88,10 +88,13 @@ class DrivingTurns:
         share: see `POSED_SHARE` (1: the driving body's turns whole).
         weight, radius, anchors: the refinement's pull (`rigid.WEIGHT`), the pieces' reach
             (`twist.RADIUS`) and their number (`rigid.ANCHORS`).
+        refiner: a `RigidRefiner` already built on `target_rest` and `faces` with `weight` and
+            `anchors` (the caller's, for a target at rest): used instead of building it again,
+            its factorisation being most of this class's set-up.
     """
 
     def __init__(self, target_rest, faces, driving_rest, share: float = 1.0, weight: float = WEIGHT,
-                 radius: float = RADIUS, anchors: int = ANCHORS) -> None:
+                 radius: float = RADIUS, anchors: int = ANCHORS, refiner: RigidRefiner | None = None) -> None:
         q = np.asarray(torch.as_tensor(target_rest).detach().cpu(), dtype=np.float64)
         d = np.asarray(torch.as_tensor(driving_rest).detach().cpu(), dtype=np.float64)
         f = check_faces(faces, len(q), "target faces")
@@ -102,7 +105,7 @@ class DrivingTurns:
             raise InputError(f"the share of the driving body's turns must be in [0, 1], got {share}")
         self.share, self._d = share, d
         self.pieces = Pieces(q, f, radius, anchors)
-        self.refiner = RigidRefiner(q, f, weight=weight, anchors=anchors)
+        self.refiner = refiner or RigidRefiner(q, f, weight=weight, anchors=anchors)
         self.counterpart = cKDTree(unit_box(d)).query(unit_box(q))[1]  # (N2,): a driving vertex each
         self._source = d[self.counterpart]  # (N2, 3): the counterparts at rest
 
@@ -128,13 +131,16 @@ class DrivingTurns:
 
 
 def remade(answer: torch.Tensor, driving: torch.Tensor, target: torch.Tensor, driving_rest: torch.Tensor,
-           faces, kept: dict, index: int) -> torch.Tensor:
+           faces, kept: dict, index: int, refiner: RigidRefiner | None = None) -> torch.Tensor:
     """One batch element's answer (T, N2, 3) re-made by the driving body's turns (`DrivingTurns`).
 
     The target at rest is `kept`'s estimate (`via_rest.via_rest(keep=...)`'s) where the target
     was moved by more than `via_rest.RAMP[0]` to bring it to rest, else the target itself; all
-    in metres, centred. driving: (T, N1, 3), the frames as given; driving_rest: (N1, 3).
+    in metres, centred. driving: (T, N1, 3), the frames as given; driving_rest: (N1, 3);
+    refiner: the caller's `RigidRefiner` of `target` (default settings), if it has one, reused
+    when the target is its own rest.
     """
     posed = "distance" in kept and bool(kept["distance"][index] > RAMP[0])
     own = kept["estimate"][index] if posed else target
-    return DrivingTurns(own, faces, driving_rest, share=POSED_SHARE if posed else 1.0)(answer, driving)
+    return DrivingTurns(own, faces, driving_rest, share=POSED_SHARE if posed else 1.0,
+                        refiner=None if posed else refiner)(answer, driving)

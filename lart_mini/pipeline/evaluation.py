@@ -107,8 +107,7 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
                            target_resolution=target_resolution or resolution, length=samples, noise=noise, seed=seed,
                            domain=domain)
     ds = TripletDataset(config)
-    if driving_turns and not via_rest:
-        raise ValueError("driving_turns needs via_rest=True: a posed target is turned from its estimate at rest")
+    check_driving_turns(driving_turns, via_rest)
     device = next(model.parameters()).device if model is not None else torch.device("cpu")
     if model is not None:
         model.eval()
@@ -148,6 +147,13 @@ def evaluate(model: LART | None, split: str, samples: int = 128, frames: int = 3
     out["families"] = _groups(rows, "family", model is not None)
     out["targets"] = _groups(rows, "target", model is not None)
     return out
+
+
+def check_driving_turns(driving_turns: bool, via_rest: bool) -> None:
+    """Raise ValueError for `driving_turns` without `via_rest` (`evaluate`, `evaluate_bodies`): the
+    samples' posed targets must be turned from their estimates at rest."""
+    if driving_turns and not via_rest:
+        raise ValueError("driving_turns needs via_rest=True: a posed target is turned from its estimate at rest")
 
 
 def answering(model: LART | None, mirror: bool, self_correct: bool, via_rest: bool = False, domain: str = "human",
@@ -194,7 +200,8 @@ def whole_pipeline(run, rigid: bool, drive_correct: bool, twist: bool = False):
         kept: dict = {}
         pred = refined(driving, target, refiners, kept)
         if driving_rests is not None:
-            pred = torch.stack([remade(p, d, t, r, f, kept, b) for b, (p, d, t, r, f)
+            pred = torch.stack([remade(p, d, t, r, f, kept, b, None if refiners is None else refiners[b])
+                                for b, (p, d, t, r, f)
                                 in enumerate(zip(pred, given, target, driving_rests, target_faces))])
         return torch.stack([TwistGain(t, f)(p) for t, f, p in zip(target, target_faces, pred)]) if twist else pred
     return whole

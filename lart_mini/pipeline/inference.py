@@ -223,7 +223,7 @@ def transfer(model: LART, driving: torch.Tensor, target: torch.Tensor, window: i
     out = whole(driving, target, refiners, kept)
     if driving_rest is not None:
         d_rest = centre(driving_rest.to(device, dtype) * d_scale).expand(len(target), -1, -1)
-        out = torch.stack([remade(o, d, t, r, target_faces, kept, b)
+        out = torch.stack([remade(o, d, t, r, target_faces, kept, b, None if refiners is None else refiners[b])
                            for b, (o, d, t, r) in enumerate(zip(out, given, target, d_rest))])
     if twist:  # on the answer alone: the driving body's self-transfer above is not turned
         out = torch.stack([TwistGain(t, target_faces)(o) for t, o in zip(target, out)])

@@ -13,7 +13,7 @@ import torch
 from data_gen.dataset import TripletConfig, TripletDataset, driving_rest, make_triplet
 from data_gen.variants import VARIANTS, variant_triplet
 from lart_mini.network.model import LART
-from .evaluation import answering, evaluate, sample_scores, summary, whole_pipeline
+from .evaluation import answering, check_driving_turns, evaluate, sample_scores, summary, whole_pipeline
 from .rigid import RigidRefiner
 
 
@@ -37,8 +37,7 @@ def evaluate_bodies(model: LART | None, samples: int = 32, split: str = "seen",
         {variant: {"samples", "pmd", "pmd_ci95", "no_motion_pmd", ...}} including "original".
     """
     config = TripletConfig(split=split, seed=seed)
-    if driving_turns and not via_rest:
-        raise ValueError("driving_turns needs via_rest=True: a posed target is turned from its estimate at rest")
+    check_driving_turns(driving_turns, via_rest)
     run = whole_pipeline(answering(model, mirror, self_correct, via_rest, rest_driver=rest_driver), rigid,
                          drive_correct, twist)
     out = {}
